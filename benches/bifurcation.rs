@@ -1,0 +1,2 @@
+//! Criterion benchmarks: bifurcation. (placeholder)
+fn main() {}

@@ -1,0 +1,2 @@
+//! Criterion benchmarks: decohesion. (placeholder)
+fn main() {}

@@ -1,0 +1,2 @@
+//! Criterion benchmarks: driver. (placeholder)
+fn main() {}

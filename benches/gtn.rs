@@ -1,0 +1,2 @@
+//! Criterion benchmarks: gtn. (placeholder)
+fn main() {}

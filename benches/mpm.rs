@@ -1,0 +1,2 @@
+//! Criterion benchmarks: mpm. (placeholder)
+fn main() {}

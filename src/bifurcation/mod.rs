@@ -1,0 +1,1 @@
+//! Localization analysis: acoustic tensor, global minimum of det A(n) over normals (theory C).

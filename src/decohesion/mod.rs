@@ -1,0 +1,1 @@
+//! Dissipation-based decohesion (traction–separation) inside a material point (theory D).

@@ -1,0 +1,1 @@
+//! Single-point driver: piecewise-linear paths, mixed strain/stress control, energy ledger.

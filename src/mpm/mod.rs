@@ -1,0 +1,1 @@
+//! 1D material point method for flyer-plate impact (theory E).
