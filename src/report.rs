@@ -1,1 +1,0 @@
-//! Outputs: CSV, JSON and plots.

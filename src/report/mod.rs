@@ -1,0 +1,230 @@
+//! Outputs: atomic files, CSV tables, JSON summaries and plots (PNG and SVG).
+//!
+//! Every file is written to a temporary sibling and renamed into place, so an interrupted or
+//! failed run never leaves a half-written result. Runs compute everything in memory first and
+//! write only once they have finished.
+
+pub mod plot;
+
+use std::fmt;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// An output could not be written.
+#[derive(Debug)]
+pub struct ReportError {
+    /// The file concerned.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ReportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for ReportError {}
+
+impl ReportError {
+    /// Wraps any error with the path it concerns.
+    pub fn at(path: &Path, err: impl fmt::Display) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            message: err.to_string(),
+        }
+    }
+}
+
+/// Temporary sibling of `path`, keeping its extension (plot backends choose the format from it).
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".tmp-{}-{}", std::process::id(), name))
+}
+
+/// Writes `bytes` to `path` atomically: temporary file, flush, then rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
+        }
+    }
+    let tmp = temporary_path(path);
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(ReportError::at(path, e));
+    }
+    Ok(())
+}
+
+/// Renders with `render` into a temporary sibling of `path`, then renames it into place.
+pub fn atomic_render(
+    path: &Path,
+    render: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), ReportError> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
+        }
+    }
+    let tmp = temporary_path(path);
+    match render(&tmp).and_then(|_| fs::rename(&tmp, path).map_err(|e| e.to_string())) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = fs::remove_file(&tmp);
+            Err(ReportError::at(path, e))
+        }
+    }
+}
+
+/// A numeric table with named columns; empty cells are `None`.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// Column names, in order.
+    pub columns: Vec<String>,
+    /// Rows, each as long as `columns`.
+    pub rows: Vec<Vec<Option<f64>>>,
+}
+
+impl Table {
+    /// An empty table with these columns.
+    pub fn new<S: AsRef<str>>(columns: &[S]) -> Self {
+        Self {
+            columns: columns.iter().map(|c| c.as_ref().to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row of present values.
+    pub fn push(&mut self, row: Vec<f64>) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        self.rows.push(row.into_iter().map(Some).collect());
+    }
+
+    /// Appends a row that may have empty cells.
+    pub fn push_optional(&mut self, row: Vec<Option<f64>>) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        self.rows.push(row);
+    }
+
+    /// Index of a column by name.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The values of one column (empty cells as NaN).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.column_index(name)?;
+        Some(self.rows.iter().map(|r| r[i].unwrap_or(f64::NAN)).collect())
+    }
+
+    /// CSV text; floats in shortest round-trip form so that results can be reread exactly.
+    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.columns).map_err(|e| e.to_string())?;
+        for row in &self.rows {
+            w.write_record(
+                row.iter()
+                    .map(|v| v.map(|x| format!("{x:e}")).unwrap_or_default()),
+            )
+            .map_err(|e| e.to_string())?;
+        }
+        w.into_inner().map_err(|e| e.to_string())
+    }
+
+    /// Writes the table as CSV, atomically.
+    pub fn write_csv(&self, path: &Path) -> Result<(), ReportError> {
+        let bytes = self.to_csv().map_err(|e| ReportError::at(path, e))?;
+        atomic_write(path, &bytes)
+    }
+}
+
+/// Writes a JSON value, pretty-printed, atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), ReportError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| ReportError::at(path, e))?;
+    atomic_write(path, text.as_bytes())
+}
+
+/// A finite float as JSON, or `null` for NaN/infinity (JSON has no NaN).
+pub fn json_number(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("voidlab-report-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn atomic_write_works() {
+        let d = scratch("atomic");
+        let p = d.join("a.txt");
+        atomic_write(&p, b"hello").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"hello");
+        assert_eq!(
+            fs::read_dir(&d).unwrap().count(),
+            1,
+            "no temporary file left behind"
+        );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn atomic_render_handles_errors() {
+        let d = scratch("render");
+        let p = d.join("b.png");
+        let e = atomic_render(&p, |tmp| {
+            fs::write(tmp, b"partial").unwrap();
+            Err("boom".into())
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("boom"));
+        assert!(!p.exists());
+        assert_eq!(
+            fs::read_dir(&d).unwrap().count(),
+            0,
+            "the partial file is removed"
+        );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn table_csv_works() {
+        let mut t = Table::new(&["a", "b"]);
+        t.push(vec![1.0, 0.1]);
+        t.push_optional(vec![Some(2.5), None]);
+        let text = String::from_utf8(t.to_csv().unwrap()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("a,b"));
+        let row: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(row, vec![1.0, 0.1]);
+        assert_eq!(lines.next(), Some("2.5e0,"));
+        assert_eq!(t.column("a").unwrap(), vec![1.0, 2.5]);
+        assert!(t.column("zz").is_none());
+    }
+}
