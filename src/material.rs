@@ -56,6 +56,21 @@ pub struct Update<S> {
     pub decohesion_dissipation: f64,
 }
 
+/// What a decohesion behaviour reports about its crack.
+///
+/// ```text
+/// opening = [u]·n,   sliding = |[u] − ([u]·n) n|,   τ_e = sqrt(<τ_n/τ_n0>² + (τ_t/τ_t0)²)
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CrackObservables {
+    /// Normal opening `[u]·n` (m).
+    pub opening: f64,
+    /// Tangential sliding magnitude (m).
+    pub sliding: f64,
+    /// Effective traction `τ_e` (dimensionless, 1 on the decohesion surface at onset).
+    pub effective_traction: f64,
+}
+
 /// A small-strain constitutive behaviour.
 pub trait Behaviour: Send + Sync {
     /// Internal state at a material point, including the stress.
@@ -99,6 +114,11 @@ pub trait Behaviour: Send + Sync {
     /// Stored (recoverable) energy per unit volume, `½ σ : C⁻¹ : σ`.
     fn stored_energy(&self, state: &Self::State) -> f64 {
         self.elasticity().stored_energy(&self.stress(state))
+    }
+
+    /// Crack observables (opening, sliding, effective traction) of a decohesion behaviour.
+    fn crack_observables(&self, _state: &Self::State) -> Option<CrackObservables> {
+        None
     }
 
     /// Names of the optional effects this behaviour carries (for `summary.json`).

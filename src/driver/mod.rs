@@ -1,1 +1,14 @@
-//! Single-point driver: piecewise-linear paths, mixed strain/stress control, energy ledger.
+//! Single-point driver: piecewise-linear paths, mixed strain/stress control, energy ledger
+//! (MTest's job, plus energy bookkeeping and onset location).
+
+pub mod ledger;
+pub mod mixed;
+pub mod path;
+pub mod probe;
+pub mod run;
+
+pub use ledger::EnergyLedger;
+pub use mixed::{solve_step, SolverSettings, StepFailure};
+pub use path::{Control, LoadingPath, Target};
+pub use probe::{NoProbe, StepProbe};
+pub use run::{run_path, Onset, PointRecord, PointRun, RunError, ONSET_TIME_TOLERANCE};

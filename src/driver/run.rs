@@ -1,0 +1,418 @@
+//! Integration of a material point along a loading path, with sub-stepping and onset location.
+//!
+//! Each step solves the mixed-control equilibrium ([`super::mixed`]). A step that fails is
+//! halved recursively (up to `max_cuts` times); the ledger books every accepted sub-step.
+//! When a probe's indicator (e.g. `det_a_ratio`) changes sign inside a step, the onset time is
+//! located inside that step by the Illinois (regula falsi) method on the step fraction,
+//! re-solving the step from its start state each time.
+
+use super::ledger::EnergyLedger;
+use super::mixed::{solve_step, SolverSettings, StepFailure};
+use super::path::LoadingPath;
+use super::probe::StepProbe;
+use crate::material::{Behaviour, CrackObservables};
+use crate::tensor::Mandel;
+
+/// The relative width in step time to which an onset is located.
+///
+/// ```text
+/// |t_onset − t_located| ≤ ONSET_TIME_TOLERANCE · (t_{n+1} − t_n)
+/// ```
+pub const ONSET_TIME_TOLERANCE: f64 = 1e-9;
+
+/// The converged state at the end of one recorded step.
+#[derive(Debug, Clone)]
+pub struct PointRecord<S, P> {
+    /// Time.
+    pub time: f64,
+    /// Total strain (Mandel).
+    pub strain: Mandel,
+    /// Stress (Mandel).
+    pub stress: Mandel,
+    /// The behaviour state.
+    pub state: S,
+    /// Porosity f.
+    pub porosity: f64,
+    /// Matrix equivalent plastic strain ε_M.
+    pub matrix_plastic_strain: f64,
+    /// Energies up to this time.
+    pub ledger: EnergyLedger,
+    /// The probe's sample (e.g. the localization result).
+    pub sample: P,
+    /// Crack observables of a decohesion behaviour.
+    pub crack: Option<CrackObservables>,
+    /// The point carries no stress any more.
+    pub failed: bool,
+}
+
+/// An onset located inside a step.
+#[derive(Debug, Clone)]
+pub struct Onset<S, P> {
+    /// The record at the onset time.
+    pub record: PointRecord<S, P>,
+    /// Index of the step (1-based, as in the history) inside which the onset lies.
+    pub step: usize,
+    /// Width of the final bracket in time.
+    pub time_bracket: f64,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct PointRun<S, P> {
+    /// One record per step, the initial state first.
+    pub records: Vec<PointRecord<S, P>>,
+    /// The first onset (sign change of the probe indicator), if any.
+    pub onset: Option<Onset<S, P>>,
+    /// Sub-steps taken beyond the requested steps (step cuts).
+    pub extra_substeps: usize,
+    /// Total Newton iterations.
+    pub iterations: usize,
+}
+
+/// A run that could not finish.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunError {
+    /// Step (1-based) that failed.
+    pub step: usize,
+    /// Its end time.
+    pub time: f64,
+    /// Why.
+    pub failure: StepFailure,
+    /// How many times the step was halved before giving up.
+    pub cuts: usize,
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "step {} (t = {:e}) failed after {} step cuts: {}",
+            self.step, self.time, self.cuts, self.failure
+        )
+    }
+}
+
+impl std::error::Error for RunError {}
+
+struct Ctx<'a, B: Behaviour, P: StepProbe<B>> {
+    behaviour: &'a B,
+    path: &'a LoadingPath,
+    settings: &'a SolverSettings,
+    probe: &'a P,
+}
+
+/// The point state carried between steps.
+struct Cursor<S> {
+    time: f64,
+    strain: Mandel,
+    state: S,
+    ledger: EnergyLedger,
+    /// Strain rate of the last sub-step, for the initial guess of the next one.
+    rate: Mandel,
+}
+
+impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
+    /// Advances `cur` to `t_end`, halving on failure. Returns the last update's probe sample.
+    fn advance(
+        &self,
+        cur: &mut Cursor<B::State>,
+        t_end: f64,
+        depth: usize,
+        stats: &mut (usize, usize),
+    ) -> Result<P::Sample, (StepFailure, usize)> {
+        let dt = t_end - cur.time;
+        let guess = cur.strain + cur.rate * dt;
+        let targets = self.path.targets(t_end);
+        match solve_step(
+            self.behaviour,
+            &cur.state,
+            &cur.strain,
+            &guess,
+            &targets,
+            self.settings,
+            P::REQUEST,
+        ) {
+            Ok(sol) => {
+                let de = sol.strain - cur.strain;
+                let stress_n = self.behaviour.stress(&cur.state);
+                let stress = self.behaviour.stress(&sol.update.state);
+                cur.ledger.book(
+                    &stress_n,
+                    &stress,
+                    &de,
+                    self.behaviour.stored_energy(&sol.update.state),
+                    sol.update.plastic_dissipation,
+                    sol.update.decohesion_dissipation,
+                );
+                stats.1 += sol.iterations;
+                let sample = self.probe.sample(self.behaviour, &sol.update);
+                if dt > 0.0 {
+                    cur.rate = de / dt;
+                }
+                cur.time = t_end;
+                cur.strain = sol.strain;
+                cur.state = sol.update.state;
+                Ok(sample)
+            }
+            Err(failure) if depth >= self.settings.max_cuts => Err((failure, depth)),
+            Err(_) => {
+                let mid = cur.time + 0.5 * dt;
+                stats.0 += 1;
+                self.advance(cur, mid, depth + 1, stats)?;
+                self.advance(cur, t_end, depth + 1, stats)
+            }
+        }
+    }
+
+    fn record(
+        &self,
+        cur: &Cursor<B::State>,
+        sample: P::Sample,
+    ) -> PointRecord<B::State, P::Sample> {
+        let b = self.behaviour;
+        PointRecord {
+            time: cur.time,
+            strain: cur.strain,
+            stress: b.stress(&cur.state),
+            porosity: b.porosity(&cur.state),
+            matrix_plastic_strain: b.matrix_plastic_strain(&cur.state),
+            ledger: cur.ledger,
+            sample,
+            crack: b.crack_observables(&cur.state),
+            failed: b.failed(&cur.state),
+            state: cur.state.clone(),
+        }
+    }
+}
+
+/// Integrates `behaviour` along `path`, sampling every step with `probe`.
+///
+/// `initial_sample` is the probe's value for the virgin state (the first history row).
+pub fn run_path<B: Behaviour, P: StepProbe<B>>(
+    behaviour: &B,
+    path: &LoadingPath,
+    settings: &SolverSettings,
+    probe: &P,
+    initial_sample: P::Sample,
+) -> Result<PointRun<B::State, P::Sample>, RunError> {
+    let ctx = Ctx {
+        behaviour,
+        path,
+        settings,
+        probe,
+    };
+    let mut cur = Cursor {
+        time: path.times[0],
+        strain: Mandel::zeros(),
+        state: behaviour.initial_state(),
+        ledger: EnergyLedger::default(),
+        rate: Mandel::zeros(),
+    };
+    let times = path.step_times();
+    let mut records = Vec::with_capacity(times.len() + 1);
+    records.push(ctx.record(&cur, initial_sample));
+    let mut onset = None;
+    let mut stats = (0usize, 0usize);
+    for (k, &t) in times.iter().enumerate() {
+        let start = Cursor {
+            time: cur.time,
+            strain: cur.strain,
+            state: cur.state.clone(),
+            ledger: cur.ledger,
+            rate: cur.rate,
+        };
+        let sample = ctx
+            .advance(&mut cur, t, 0, &mut stats)
+            .map_err(|(failure, cuts)| RunError {
+                step: k + 1,
+                time: t,
+                failure,
+                cuts,
+            })?;
+        if onset.is_none() {
+            let previous = P::indicator(&records.last().expect("initial record").sample);
+            if let (Some(g0), Some(g1)) = (previous, P::indicator(&sample)) {
+                if g0 > 0.0 && g1 <= 0.0 {
+                    onset = Some(locate_onset(&ctx, &start, t, g0, g1, k + 1, &mut stats));
+                }
+            }
+        }
+        records.push(ctx.record(&cur, sample));
+    }
+    Ok(PointRun {
+        records,
+        onset,
+        extra_substeps: stats.0,
+        iterations: stats.1,
+    })
+}
+
+/// Illinois regula falsi on the step fraction for the zero of the probe indicator.
+fn locate_onset<B: Behaviour, P: StepProbe<B>>(
+    ctx: &Ctx<'_, B, P>,
+    start: &Cursor<B::State>,
+    t_end: f64,
+    g_start: f64,
+    g_end: f64,
+    step: usize,
+    stats: &mut (usize, usize),
+) -> Onset<B::State, P::Sample> {
+    let t0 = start.time;
+    let dt = t_end - t0;
+    let solve_at = |t: f64, stats: &mut (usize, usize)| {
+        let mut c = Cursor {
+            time: start.time,
+            strain: start.strain,
+            state: start.state.clone(),
+            ledger: start.ledger,
+            rate: start.rate,
+        };
+        let s = ctx.advance(&mut c, t, 0, stats).ok()?;
+        let g = P::indicator(&s)?;
+        Some((c, s, g))
+    };
+    let (mut a, mut ga) = (t0, g_start);
+    let (mut b, mut gb) = (t_end, g_end);
+    let mut best: Option<(Cursor<B::State>, P::Sample)> = None;
+    let mut side = 0i8;
+    for _ in 0..200 {
+        if (b - a) <= ONSET_TIME_TOLERANCE * dt {
+            break;
+        }
+        // Regula falsi point, kept strictly inside the bracket.
+        let mut t = b - gb * (b - a) / (gb - ga);
+        if !t.is_finite() || t <= a || t >= b {
+            t = 0.5 * (a + b);
+        }
+        let Some((c, s, g)) = solve_at(t, stats) else {
+            // A trial that fails to converge: fall back to bisection of the bracket.
+            b = 0.5 * (a + b);
+            continue;
+        };
+        if g > 0.0 {
+            a = t;
+            ga = g;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = t;
+            gb = g;
+            best = Some((c, s));
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        }
+        if g.abs() < 1e-14 {
+            break;
+        }
+    }
+    let (c, s) = match best {
+        Some(x) => x,
+        None => solve_at(b, stats)
+            .map(|(c, s, _)| (c, s))
+            .expect("the step end converged before"),
+    };
+    Onset {
+        record: ctx.record(&c, s),
+        step,
+        time_bracket: b - a,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::driver::path::Control;
+    use crate::driver::probe::NoProbe;
+    use crate::elastic::Elastic;
+    use crate::elasticity::IsotropicElasticity;
+    use crate::material::{TangentRequest, Update};
+    use approx::assert_relative_eq;
+
+    fn uniaxial(steps: usize) -> LoadingPath {
+        let free = || Control::Stress(vec![0.0, 0.0]);
+        LoadingPath {
+            times: vec![0.0, 1.0],
+            steps: vec![steps],
+            controls: [
+                Control::Strain(vec![0.0, 2e-3]),
+                free(),
+                free(),
+                free(),
+                free(),
+                free(),
+            ],
+        }
+    }
+
+    #[test]
+    fn run_path_works() {
+        let b = Elastic::new(IsotropicElasticity::new(200e9, 0.25).unwrap());
+        let run = run_path(&b, &uniaxial(4), &SolverSettings::default(), &NoProbe, ()).unwrap();
+        assert_eq!(run.records.len(), 5);
+        let last = run.records.last().unwrap();
+        assert_relative_eq!(last.stress[0], 400e6, max_relative = 1e-10);
+        assert_relative_eq!(last.strain[1], -0.5e-3, max_relative = 1e-10);
+        assert_relative_eq!(
+            last.ledger.external_work,
+            0.5 * 400e6 * 2e-3,
+            max_relative = 1e-10
+        );
+        assert!(last.ledger.relative_residual() < 1e-10);
+        assert!(run.onset.is_none());
+    }
+
+    /// A probe whose indicator is `1 − σ11/σ*`: the onset must be found at σ11 = σ*.
+    struct Threshold(f64);
+    impl StepProbe<Elastic> for Threshold {
+        type Sample = f64;
+        const REQUEST: TangentRequest = TangentRequest::NONE;
+        fn sample(&self, _: &Elastic, u: &Update<Mandel>) -> f64 {
+            1.0 - u.state[0] / self.0
+        }
+        fn indicator(s: &f64) -> Option<f64> {
+            Some(*s)
+        }
+    }
+
+    #[test]
+    fn locate_onset_works() {
+        let b = Elastic::new(IsotropicElasticity::new(200e9, 0.25).unwrap());
+        let run = run_path(
+            &b,
+            &uniaxial(3),
+            &SolverSettings::default(),
+            &Threshold(123e6),
+            1.0,
+        )
+        .unwrap();
+        let onset = run.onset.expect("onset inside step 1");
+        assert_eq!(onset.step, 1);
+        assert_relative_eq!(onset.record.stress[0], 123e6, max_relative = 1e-8);
+        assert_relative_eq!(onset.record.time, 123e6 / 400e6, max_relative = 1e-8);
+    }
+
+    #[test]
+    fn run_path_handles_errors() {
+        let b = Elastic::new(IsotropicElasticity::new(200e9, 0.25).unwrap());
+        let mut p = uniaxial(2);
+        p.controls[0] = Control::Strain(vec![0.0, f64::INFINITY]);
+        let e = run_path(
+            &b,
+            &p,
+            &SolverSettings {
+                max_cuts: 2,
+                ..Default::default()
+            },
+            &NoProbe,
+            (),
+        )
+        .unwrap_err();
+        assert_eq!(e.step, 1);
+        assert_eq!(e.cuts, 2);
+        assert!(e.to_string().contains("step 1"));
+    }
+}
