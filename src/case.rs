@@ -1,1 +1,0 @@
-//! Case files (TOML): schema and validation.
