@@ -10,13 +10,16 @@
 //! [`driver`] and [`mpm`] integrate them along paths and in space; [`case`] reads and
 //! validates TOML; [`report`] writes CSV, JSON and plots.
 
+pub mod app;
 pub mod bifurcation;
 pub mod case;
+pub mod checks;
 pub mod decohesion;
 pub mod driver;
 pub mod elastic;
 pub mod elasticity;
 pub mod error;
+pub mod formulas;
 pub mod gtn;
 pub mod material;
 pub mod mpm;

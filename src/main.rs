@@ -1,1 +1,83 @@
-fn main() {}
+//! The `voidlab` command line: `run`, `verify`, `cost`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use voidlab::app::{self, EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_PASS};
+
+/// Verification of ductile-failure constitutive models: GTN porous plasticity, acoustic-tensor
+/// localization, decohesion, and a 1D flyer-plate MPM.
+#[derive(Parser)]
+#[command(name = "voidlab", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one case and write its results (exit 0: checks pass, 1: a check fails, 2: bad input or failed run).
+    Run {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output folder (default `out/<case file stem>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run every case under `cases/` (or DIR) and print one row per check (exit 0 only if all pass).
+    Verify {
+        /// Folder of case files (default `cases`).
+        dir: Option<PathBuf>,
+        /// Where the results go (default `out/`).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Run { case, out } => match app::run_case(&case, out.as_deref()) {
+            Ok(o) => {
+                let dir = out.unwrap_or_else(|| app::default_out_dir(&case));
+                for c in &o.checks {
+                    println!(
+                        "{:<4}  {}  (value {:.6e}, reference {:.6e}, error {:.3e} <= {:.1e})",
+                        if c.pass { "PASS" } else { "FAIL" },
+                        c.name,
+                        c.value,
+                        c.reference,
+                        c.error,
+                        c.tolerance
+                    );
+                }
+                println!("results in {}", dir.display());
+                o.exit_code()
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                EXIT_BAD_INPUT
+            }
+        },
+        Command::Verify { dir, out } => {
+            let dir = dir.unwrap_or_else(|| PathBuf::from("cases"));
+            match app::verify::verify(&dir, &out) {
+                Ok(rows) => {
+                    print!("{}", app::verify::format_table(&rows));
+                    if !rows.is_empty() && rows.iter().all(|r| r.pass) {
+                        EXIT_PASS
+                    } else {
+                        EXIT_CHECK_FAILED
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: cannot read {}: {e}", dir.display());
+                    EXIT_BAD_INPUT
+                }
+            }
+        }
+    };
+    ExitCode::from(code as u8)
+}

@@ -129,16 +129,22 @@ impl Table {
         Some(self.rows.iter().map(|r| r[i].unwrap_or(f64::NAN)).collect())
     }
 
-    /// CSV text; floats in shortest round-trip form so that results can be reread exactly.
+    /// CSV text; floats in shortest round-trip form (ryu) so that results can be reread exactly.
     pub fn to_csv(&self) -> Result<Vec<u8>, String> {
-        let mut w = csv::Writer::from_writer(Vec::new());
+        let capacity = 24 * self.columns.len() * (self.rows.len() + 1);
+        let mut w = csv::Writer::from_writer(Vec::with_capacity(capacity));
         w.write_record(&self.columns).map_err(|e| e.to_string())?;
+        let mut buf = ryu::Buffer::new();
         for row in &self.rows {
-            w.write_record(
-                row.iter()
-                    .map(|v| v.map(|x| format!("{x:e}")).unwrap_or_default()),
-            )
-            .map_err(|e| e.to_string())?;
+            for v in row {
+                match v {
+                    Some(x) if x.is_finite() => w.write_field(buf.format_finite(*x)),
+                    Some(x) => w.write_field(x.to_string()),
+                    None => w.write_field(""),
+                }
+                .map_err(|e| e.to_string())?;
+            }
+            w.write_record(None::<&[u8]>).map_err(|e| e.to_string())?;
         }
         w.into_inner().map_err(|e| e.to_string())
     }
@@ -223,7 +229,7 @@ mod tests {
             .map(|v| v.parse().unwrap())
             .collect();
         assert_eq!(row, vec![1.0, 0.1]);
-        assert_eq!(lines.next(), Some("2.5e0,"));
+        assert_eq!(lines.next(), Some("2.5,"));
         assert_eq!(t.column("a").unwrap(), vec![1.0, 2.5]);
         assert!(t.column("zz").is_none());
     }

@@ -1,0 +1,428 @@
+//! `kind = "point"`: a material point along a mixed-control path.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde_json::{json, Value};
+
+use super::build::{self, MaterialSpec};
+use super::{summary_head, AppError, CaseOutcome};
+use crate::case::{self, build_checks, CaseError, Check, Kind, PointCase};
+use crate::checks::{self, CheckOutcome, Row, RunResults};
+use crate::driver::{
+    run_path, LoadingPath, NoProbe, PointRecord, PointRun, SolverSettings, StepProbe,
+};
+use crate::formulas;
+use crate::material::{Behaviour, BehaviourVisitor};
+use crate::report::plot::{write_line_plot, LinePlot, Series};
+use crate::report::{self, json_number, Table};
+use crate::tensor;
+
+/// The history columns fixed by interface.md, in order.
+pub const BASE_COLUMNS: [&str; 19] = [
+    "time",
+    "e11",
+    "e22",
+    "e33",
+    "e23",
+    "e13",
+    "e12",
+    "s11",
+    "s22",
+    "s33",
+    "s23",
+    "s13",
+    "s12",
+    "mean_stress",
+    "von_mises",
+    "porosity",
+    "matrix_plastic_strain",
+    "w_ext",
+    "w_stored",
+];
+/// The energy columns that follow.
+pub const DISSIPATION_COLUMNS: [&str; 2] = ["d_plastic", "d_decohesion"];
+/// Columns added by `[decohesion]`.
+pub const DECOHESION_COLUMNS: [&str; 3] = ["opening", "sliding", "effective_traction"];
+
+/// A probe sample that contributes history columns.
+pub trait SampleColumns {
+    /// Column names.
+    const NAMES: &'static [&'static str];
+    /// Values, in the order of `NAMES`.
+    fn values(&self) -> Vec<f64>;
+}
+
+impl SampleColumns for () {
+    const NAMES: &'static [&'static str] = &[];
+    fn values(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+/// A validated point case.
+#[derive(Debug, Clone)]
+pub struct PreparedPoint {
+    /// The case file.
+    pub file: PathBuf,
+    /// The parsed tables.
+    pub case: PointCase,
+    /// The material.
+    pub spec: MaterialSpec,
+    /// The loading path.
+    pub path: LoadingPath,
+    /// Solver settings.
+    pub settings: SolverSettings,
+    /// The checks.
+    pub checks: Vec<Check>,
+}
+
+/// Parses and validates a point case.
+pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
+    let case: PointCase = case::parse_toml(file, text)?;
+    let spec = build::material_spec(file, &case.material, case.decohesion.as_ref())?;
+    let path = case.path.build(file)?;
+    let settings = case.solver.settings(file)?;
+    if case.bifurcation.is_some() {
+        return Err(CaseError::key(
+            file,
+            "bifurcation",
+            "the bifurcation effect is not available in this build yet",
+        ));
+    }
+    let checks = build_checks(file, &case.check, &formulas::known)?;
+    Ok(PreparedPoint {
+        file: file.to_path_buf(),
+        case,
+        spec,
+        path,
+        settings,
+        checks,
+    })
+}
+
+/// The results of a point run, ready for checks and outputs.
+#[derive(Debug, Clone)]
+pub struct PointResults {
+    /// What checks read.
+    pub results: RunResults,
+    /// Active effects.
+    pub effects: Vec<String>,
+    /// Steps requested.
+    pub steps: usize,
+    /// Extra sub-steps from step cuts.
+    pub extra_substeps: usize,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Computation time (s).
+    pub compute_seconds: f64,
+    /// The onset, as JSON (null if none).
+    pub onset_json: Value,
+}
+
+fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<Option<f64>> {
+    let e = tensor::to_components(&r.strain);
+    let s = tensor::to_components(&r.stress);
+    let l = &r.ledger;
+    let mut row: Vec<Option<f64>> = Vec::with_capacity(BASE_COLUMNS.len() + 2 + P::NAMES.len() + 3);
+    row.push(Some(r.time));
+    row.extend(e.iter().chain(s.iter()).map(|v| Some(*v)));
+    row.extend(
+        [
+            tensor::mean(&r.stress),
+            tensor::von_mises(&r.stress),
+            r.porosity,
+            r.matrix_plastic_strain,
+            l.external_work,
+            l.stored,
+            l.plastic_dissipation,
+            l.decohesion_dissipation,
+        ]
+        .map(Some),
+    );
+    row.extend(r.sample.values().into_iter().map(Some));
+    if with_crack {
+        let c = r.crack.unwrap_or_default();
+        row.extend([c.opening, c.sliding, c.effective_traction].map(Some));
+    }
+    row
+}
+
+fn columns<P: SampleColumns>(with_crack: bool) -> Vec<&'static str> {
+    let mut c: Vec<&str> = BASE_COLUMNS.to_vec();
+    c.extend(DISSIPATION_COLUMNS);
+    c.extend(P::NAMES);
+    if with_crack {
+        c.extend(DECOHESION_COLUMNS);
+    }
+    c
+}
+
+/// Converts a finished run into tables and scalars.
+pub fn collect<S, P: SampleColumns>(
+    run: &PointRun<S, P>,
+    effective_length: Option<f64>,
+    with_crack: bool,
+) -> (RunResults, Value) {
+    let cols = columns::<P>(with_crack);
+    let mut history = Table::new(&cols);
+    history.rows.reserve(run.records.len());
+    for r in &run.records {
+        history.push_optional(history_row(r, with_crack));
+    }
+    let last = run.records.last().expect("a run has its initial record");
+    let l = &last.ledger;
+    let mut scalars = Row::new();
+    scalars.insert("energy_residual".into(), l.residual());
+    scalars.insert("relative_energy_residual".into(), l.relative_residual());
+    scalars.insert("extra_substeps".into(), run.extra_substeps as f64);
+    if let Some(le) = effective_length {
+        scalars.insert(
+            "decohesion_energy_per_area".into(),
+            l.decohesion_dissipation * le,
+        );
+        scalars.insert("plastic_energy_per_area".into(), l.plastic_dissipation * le);
+        scalars.insert(
+            "dissipation_per_area".into(),
+            (l.plastic_dissipation + l.decohesion_dissipation) * le,
+        );
+    }
+    let (onset, onset_json) = match &run.onset {
+        None => (None, Value::Null),
+        Some(o) => {
+            let vals = history_row(&o.record, with_crack);
+            let row: Row = cols
+                .iter()
+                .map(|c| c.to_string())
+                .zip(vals.iter().map(|v| v.unwrap_or(f64::NAN)))
+                .collect();
+            let mut j = serde_json::Map::new();
+            j.insert("step".into(), json!(o.step));
+            j.insert("time_bracket".into(), json_number(o.time_bracket));
+            for (k, v) in &row {
+                j.insert(k.clone(), json_number(*v));
+            }
+            (Some(row), Value::Object(j))
+        }
+    };
+    (
+        RunResults {
+            history,
+            onset,
+            scalars,
+        },
+        onset_json,
+    )
+}
+
+struct Simulate<'a> {
+    prep: &'a PreparedPoint,
+    path: &'a LoadingPath,
+}
+
+impl Simulate<'_> {
+    fn go<B: Behaviour, P: StepProbe<B>>(
+        &self,
+        b: &B,
+        probe: &P,
+        initial: P::Sample,
+        extra_effects: &[&str],
+    ) -> Result<PointResults, AppError>
+    where
+        P::Sample: SampleColumns,
+    {
+        let start = Instant::now();
+        let run = run_path(b, self.path, &self.prep.settings, probe, initial).map_err(|e| {
+            AppError::Run {
+                file: self.prep.file.clone(),
+                message: e.to_string(),
+            }
+        })?;
+        let le = self
+            .prep
+            .case
+            .decohesion
+            .as_ref()
+            .and_then(|d| d.effective_length);
+        let (results, onset_json) = collect(&run, le, self.prep.case.decohesion.is_some());
+        let mut effects: Vec<String> = b.effects().iter().map(|s| s.to_string()).collect();
+        effects.extend(extra_effects.iter().map(|s| s.to_string()));
+        if self.prep.case.output.plots {
+            effects.push("plots".into());
+        }
+        Ok(PointResults {
+            results,
+            effects,
+            steps: self.path.total_steps(),
+            extra_substeps: run.extra_substeps,
+            iterations: run.iterations,
+            compute_seconds: start.elapsed().as_secs_f64(),
+            onset_json,
+        })
+    }
+}
+
+impl BehaviourVisitor for Simulate<'_> {
+    type Output = Result<PointResults, AppError>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Self::Output {
+        self.go(&b, &NoProbe, (), &[])
+    }
+}
+
+/// Runs the prepared case along `path` (the case's own path, or a refined one).
+pub fn simulate(prep: &PreparedPoint, path: &LoadingPath) -> Result<PointResults, AppError> {
+    build::dispatch(&prep.spec, Simulate { prep, path })
+}
+
+/// Evaluates the case's checks on results.
+pub fn evaluate_checks(prep: &PreparedPoint, results: &RunResults) -> Vec<CheckOutcome> {
+    let f =
+        |name: &str, quantity: &str, row: &Row| formulas::evaluate(&prep.spec, name, quantity, row);
+    prep.checks
+        .iter()
+        .map(|c| checks::evaluate(c, results, &f))
+        .collect()
+}
+
+fn plots(prep: &PreparedPoint, r: &RunResults, out: &Path) -> Result<(), AppError> {
+    let h = &r.history;
+    let col = |n: &str| h.column(n).unwrap_or_default();
+    let pairs = |x: &[f64], y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
+    let title = if prep.case.title.is_empty() {
+        prep.file.display().to_string()
+    } else {
+        prep.case.title.clone()
+    };
+    // Stress against the largest strain component, so any path gives a readable curve.
+    let strain_cols = ["e11", "e22", "e33", "e23", "e13", "e12"];
+    let main = strain_cols
+        .iter()
+        .max_by(|a, b| {
+            col(a)
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .total_cmp(&col(b).iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        })
+        .copied()
+        .unwrap_or("e11");
+    let x = col(main);
+    let series = ["s11", "s22", "s33", "s12", "mean_stress", "von_mises"]
+        .iter()
+        .filter(|c| col(c).iter().any(|v| v.abs() > 0.0))
+        .map(|c| Series::line(format!("{c} (Pa)"), pairs(&x, &col(c))))
+        .collect();
+    write_line_plot(
+        &out.join("stress_strain"),
+        &LinePlot {
+            title: title.clone(),
+            x_label: main.into(),
+            y_label: "stress (Pa)".into(),
+            series,
+            ..Default::default()
+        },
+    )?;
+    write_line_plot(
+        &out.join("porosity"),
+        &LinePlot {
+            title: title.clone(),
+            x_label: main.into(),
+            y_label: "porosity f".into(),
+            series: vec![Series::line("porosity", pairs(&x, &col("porosity")))],
+            ..Default::default()
+        },
+    )?;
+    let t = col("time");
+    let mut series: Vec<Series> = ["w_ext", "w_stored", "d_plastic", "d_decohesion"]
+        .iter()
+        .map(|c| Series::line(format!("{c} (J/m³)"), pairs(&t, &col(c))))
+        .collect();
+    let residual: Vec<f64> = (0..t.len())
+        .map(|i| {
+            col("w_ext")[i] - col("w_stored")[i] - col("d_plastic")[i] - col("d_decohesion")[i]
+        })
+        .collect();
+    series.push(Series::line("residual", pairs(&t, &residual)));
+    write_line_plot(
+        &out.join("energy"),
+        &LinePlot {
+            title,
+            x_label: "time".into(),
+            y_label: "energy per unit volume (J/m³)".into(),
+            series,
+            ..Default::default()
+        },
+    )?;
+    Ok(())
+}
+
+/// Writes `history.csv`, the plots and, last, `summary.json`.
+pub fn write_outputs(
+    prep: &PreparedPoint,
+    pr: &PointResults,
+    outcomes: &[CheckOutcome],
+    out: &Path,
+    start: Instant,
+) -> Result<Value, AppError> {
+    pr.results.history.write_csv(&out.join("history.csv"))?;
+    if prep.case.output.plots {
+        plots(prep, &pr.results, out)?;
+    }
+    let mut summary = summary_head(
+        &prep.file,
+        Kind::Point,
+        &prep.case.title,
+        &pr.effects,
+        pr.steps,
+        start.elapsed().as_secs_f64(),
+        outcomes,
+    );
+    let s = &pr.results.scalars;
+    let last = pr.results.history.rows.len() - 1;
+    let at = |c: &str| {
+        pr.results
+            .history
+            .column_index(c)
+            .and_then(|i| pr.results.history.rows[last][i])
+            .unwrap_or(f64::NAN)
+    };
+    summary.insert(
+        "energy".into(),
+        json!({
+            "w_ext": json_number(at("w_ext")),
+            "w_stored": json_number(at("w_stored")),
+            "d_plastic": json_number(at("d_plastic")),
+            "d_decohesion": json_number(at("d_decohesion")),
+            "residual": json_number(s["energy_residual"]),
+            "relative_residual": json_number(s["relative_energy_residual"]),
+        }),
+    );
+    summary.insert("onset".into(), pr.onset_json.clone());
+    summary.insert("compute_seconds".into(), json!(pr.compute_seconds));
+    summary.insert(
+        "solver".into(),
+        json!({"iterations": pr.iterations, "extra_substeps": pr.extra_substeps}),
+    );
+    let scalars: serde_json::Map<String, Value> = s
+        .iter()
+        .map(|(k, v)| (k.clone(), json_number(*v)))
+        .collect();
+    summary.insert("scalars".into(), Value::Object(scalars));
+    let value = Value::Object(summary);
+    report::write_json(&out.join("summary.json"), &value)?;
+    Ok(value)
+}
+
+/// Runs a point case end to end.
+pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
+    let start = Instant::now();
+    let prep = prepare(file, text)?;
+    let pr = simulate(&prep, &prep.path)?;
+    let outcomes = evaluate_checks(&prep, &pr.results);
+    let summary = write_outputs(&prep, &pr, &outcomes, out, start)?;
+    Ok(CaseOutcome {
+        file: file.to_path_buf(),
+        kind: Kind::Point,
+        checks: outcomes,
+        summary,
+    })
+}
