@@ -34,6 +34,15 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Work–precision study: rerun a case on a ladder of step counts (point) or cell sizes (mpm);
+    /// writes cost.csv, cost.json and cost.png/svg (exit 0 on success, 2 for bad input).
+    Cost {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output folder (default `out/<case file stem>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -74,6 +83,38 @@ fn main() -> ExitCode {
                 }
                 Err(e) => {
                     eprintln!("error: cannot read {}: {e}", dir.display());
+                    EXIT_BAD_INPUT
+                }
+            }
+        }
+        Command::Cost { case, out } => {
+            let dir = out.unwrap_or_else(|| app::default_out_dir(&case));
+            match app::cost::run(&case, &dir) {
+                Ok((study, code)) => {
+                    println!(
+                        "{:>14}  {:>14}  {:>12}",
+                        study.resolution_name, "wall_seconds", "error"
+                    );
+                    for r in &study.rungs {
+                        println!(
+                            "{:>14.6e}  {:>14.6e}  {:>12.4e}",
+                            r.resolution, r.wall_seconds, r.error
+                        );
+                    }
+                    match study.order {
+                        Some(p) => println!(
+                            "observed convergence order: {p:.3} (error against {})",
+                            study.reference
+                        ),
+                        None => println!(
+                            "observed convergence order: not measurable (errors at round-off)"
+                        ),
+                    }
+                    println!("results in {}", dir.display());
+                    code
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
                     EXIT_BAD_INPUT
                 }
             }

@@ -3,6 +3,7 @@
 //! This is the only layer that knows about files, case keys and the CLI's exit codes.
 
 pub mod build;
+pub mod cost;
 pub mod point;
 pub mod verify;
 
