@@ -188,20 +188,31 @@ pub fn read_text(file: &Path) -> Result<String, CaseError> {
 /// line, the key and the problem (toml's message shows the offending line).
 pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Result<T, CaseError> {
     toml::from_str(text).map_err(|e| {
-        let line = e
+        let prefix = e
             .span()
-            .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            .map(|s| &text[..s.start.min(text.len())])
+            .unwrap_or("");
+        let line = prefix.matches('\n').count() + 1;
+        // The table the error sits in: the last `[header]` before it.
+        let table = prefix
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
         let msg = e.message().to_string();
-        let key = msg
+        let field = msg
             .split('`')
             .nth(1)
             .filter(|_| msg.starts_with("unknown field") || msg.starts_with("missing field"))
             .map(str::to_string);
-        let at = line.map(|l| format!(" (line {l})")).unwrap_or_default();
-        let detail = format!("{msg}{at}\n{e}");
-        match key {
-            Some(k) => CaseError::key(file, k, detail),
-            None => CaseError::file(file, format!("invalid TOML: {detail}")),
+        let detail = format!("{msg} (line {line})\n{e}");
+        match (field, table) {
+            (Some(k), Some(t)) if msg.starts_with("unknown field") => {
+                CaseError::key(file, format!("{t}.{k}"), detail)
+            }
+            (Some(k), _) => CaseError::key(file, k, detail),
+            (None, _) => CaseError::file(file, format!("invalid TOML: {detail}")),
         }
     })
 }
@@ -297,6 +308,8 @@ mod tests {
         let e = parse_toml::<S>(Path::new("c.toml"), "a = 1\nbogus = 2\n").unwrap_err();
         assert_eq!(e.key.as_deref(), Some("bogus"));
         assert!(e.to_string().contains("line 2"), "{e}");
+        let e = parse_toml::<toml::Table>(Path::new("c.toml"), "a = 1\n[t]\nb = [1\n").unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
         // integers are accepted where reals are expected
         assert_eq!(
             parse_toml::<S>(Path::new("c.toml"), "a = 2").unwrap().a,
