@@ -5,7 +5,8 @@
 //! 2. keep the best CANDIDATES samples that are ≥ CANDIDATE_SEPARATION_DEG apart (as planes);
 //! 3. refine each by Newton on the sphere with the exact sextic p(n):
 //!      g_t = Tᵀ ∇p,   H_t = Tᵀ ∇²p T − 6 p I₂     (T: tangent basis at n, Euler: n·∇p = 6p)
-//!      s = −Σ_i (g_t·v_i) / max(|λ_i|, ε) v_i,  |s| ≤ trust radius,  n ← (n + T s)/|n + T s|
+//!      s = −Σ_i (g_t·v_i) / max(|λ_i|, ε) v_i  (saddle-free),  |s| ≤ trust radius,
+//!      n ← (n + T s)/|n + T s|,  accepted if p decreases, else the radius shrinks
 //! 4. report the lowest refined point, its direct det A ratio and the null vector of A(n).
 //! ```
 //!
@@ -91,13 +92,9 @@ fn newton_step(
     let lower = Vector2::new(-angle.sin(), angle.cos());
     let mut s = Vector2::zeros();
     for (lambda, dir) in [(mean - spread, lower), (mean + spread, upper)] {
-        let slope = gt.dot(&dir);
-        if lambda < -CURVATURE_FLOOR {
-            // Negative curvature: go downhill to the trust boundary.
-            s -= if slope > 0.0 { radius } else { -radius } * dir;
-        } else {
-            s -= slope / lambda.max(CURVATURE_FLOOR) * dir;
-        }
+        // Saddle-free Newton: divide by |λ|, so negative curvature still gives descent, but a
+        // direction with no slope (along a cone of equal minima) gives no step.
+        s -= gt.dot(&dir) / lambda.abs().max(CURVATURE_FLOOR) * dir;
     }
     let length = s.norm();
     if length > radius {
