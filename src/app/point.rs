@@ -7,14 +7,16 @@ use serde_json::{json, Value};
 
 use super::build::{self, MaterialSpec};
 use super::{summary_head, AppError, CaseOutcome};
+use crate::case::TangentChoice;
 use crate::case::{self, build_checks, CaseError, Check, Kind, PointCase};
 use crate::checks::{self, CheckOutcome, Row, RunResults};
 use crate::driver::{
-    run_path, LoadingPath, NoProbe, PointRecord, PointRun, SolverSettings, StepProbe,
+    run_path, LoadingPath, LocalizationProbe, LocalizationSample, NoProbe, PointRecord, PointRun,
+    SolverSettings, StepProbe,
 };
 use crate::formulas;
 use crate::material::{Behaviour, BehaviourVisitor};
-use crate::report::plot::{write_line_plot, LinePlot, Series};
+use crate::report::plot::{write_heat_map, write_line_plot, HeatMap, LinePlot, Series};
 use crate::report::{self, json_number, Table};
 use crate::tensor;
 
@@ -51,12 +53,35 @@ pub trait SampleColumns {
     const NAMES: &'static [&'static str];
     /// Values, in the order of `NAMES`.
     fn values(&self) -> Vec<f64>;
+    /// The tangent analysed, for the hemisphere plot (None without a localization probe).
+    fn tangent(&self) -> Option<crate::tensor::Mandel4> {
+        None
+    }
 }
 
 impl SampleColumns for () {
     const NAMES: &'static [&'static str] = &[];
     fn values(&self) -> Vec<f64> {
         Vec::new()
+    }
+}
+
+impl SampleColumns for LocalizationSample {
+    const NAMES: &'static [&'static str] = &["det_a_ratio", "n1", "n2", "n3", "m1", "m2", "m3"];
+    fn values(&self) -> Vec<f64> {
+        let l = &self.localization;
+        vec![
+            l.det_ratio,
+            l.normal.x,
+            l.normal.y,
+            l.normal.z,
+            l.mode.x,
+            l.mode.y,
+            l.mode.z,
+        ]
+    }
+    fn tangent(&self) -> Option<crate::tensor::Mandel4> {
+        Some(self.tangent)
     }
 }
 
@@ -83,13 +108,6 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
     let spec = build::material_spec(file, &case.material, case.decohesion.as_ref())?;
     let path = case.path.build(file)?;
     let settings = case.solver.settings(file)?;
-    if case.bifurcation.is_some() {
-        return Err(CaseError::key(
-            file,
-            "bifurcation",
-            "the bifurcation effect is not available in this build yet",
-        ));
-    }
     let checks = build_checks(file, &case.check, &formulas::known)?;
     Ok(PreparedPoint {
         file: file.to_path_buf(),
@@ -118,6 +136,9 @@ pub struct PointResults {
     pub compute_seconds: f64,
     /// The onset, as JSON (null if none).
     pub onset_json: Value,
+    /// `det A(n)/det A^e` over the hemisphere at the onset (or at the lowest ratio), for a plot:
+    /// (label, rows of (polar, azimuth, ratio)).
+    pub hemisphere: Option<(String, Vec<(f64, f64, f64)>)>,
 }
 
 fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<Option<f64>> {
@@ -247,8 +268,29 @@ impl Simulate<'_> {
         let (results, onset_json) = collect(&run, le, self.prep.case.decohesion.is_some());
         let mut effects: Vec<String> = b.effects().iter().map(|s| s.to_string()).collect();
         effects.extend(extra_effects.iter().map(|s| s.to_string()));
+        let mut hemisphere = None;
         if self.prep.case.output.plots {
             effects.push("plots".into());
+            let chosen = match &run.onset {
+                Some(o) => Some((
+                    format!("onset, t = {:.6e}", o.record.time),
+                    &o.record.sample,
+                )),
+                None => run
+                    .records
+                    .iter()
+                    .filter_map(|r| r.sample.values().first().copied().map(|g| (g, r)))
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, r)| (format!("lowest det ratio, t = {:.6e}", r.time), &r.sample)),
+            };
+            if let Some((label, sample)) = chosen {
+                if let Some(t) = sample.tangent() {
+                    hemisphere = Some((
+                        label,
+                        crate::bifurcation::hemisphere_field(&t, b.elasticity(), 91, 181),
+                    ));
+                }
+            }
         }
         Ok(PointResults {
             results,
@@ -258,6 +300,7 @@ impl Simulate<'_> {
             iterations: run.iterations,
             compute_seconds: start.elapsed().as_secs_f64(),
             onset_json,
+            hemisphere,
         })
     }
 }
@@ -265,7 +308,16 @@ impl Simulate<'_> {
 impl BehaviourVisitor for Simulate<'_> {
     type Output = Result<PointResults, AppError>;
     fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Self::Output {
-        self.go(&b, &NoProbe, (), &[])
+        let virgin = || LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
+        match self.prep.case.bifurcation.map(|c| c.tangent) {
+            None => self.go(&b, &NoProbe, (), &[]),
+            Some(TangentChoice::Continuum) => {
+                self.go(&b, &LocalizationProbe::<false>, virgin(), &["bifurcation"])
+            }
+            Some(TangentChoice::Consistent) => {
+                self.go(&b, &LocalizationProbe::<true>, virgin(), &["bifurcation"])
+            }
+        }
     }
 }
 
@@ -355,6 +407,48 @@ fn plots(prep: &PreparedPoint, r: &RunResults, out: &Path) -> Result<(), AppErro
     Ok(())
 }
 
+/// `det_a_ratio` against time and the hemisphere heat map of `det A(n)/det A^e`.
+fn bifurcation_plots(prep: &PreparedPoint, pr: &PointResults, out: &Path) -> Result<(), AppError> {
+    let h = &pr.results.history;
+    let (Some(t), Some(g)) = (h.column("time"), h.column("det_a_ratio")) else {
+        return Ok(());
+    };
+    write_line_plot(
+        &out.join("det_a_ratio"),
+        &LinePlot {
+            title: format!("{}: min over n of det A(n) / det A^e", prep.case.title),
+            x_label: "time".into(),
+            y_label: "det_a_ratio".into(),
+            series: vec![Series::line("det_a_ratio", t.into_iter().zip(g).collect())],
+            ..Default::default()
+        },
+    )?;
+    if let Some((label, field)) = &pr.hemisphere {
+        let mut polar: Vec<f64> = field.iter().map(|p| p.0.to_degrees()).collect();
+        polar.dedup();
+        let n_az = field.len() / polar.len().max(1);
+        let azimuth: Vec<f64> = field[..n_az].iter().map(|p| p.1.to_degrees()).collect();
+        let z = polar
+            .iter()
+            .enumerate()
+            .map(|(i, _)| (0..n_az).map(|j| Some(field[i * n_az + j].2)).collect())
+            .collect();
+        write_heat_map(
+            &out.join("det_a_hemisphere"),
+            &HeatMap {
+                title: format!("det A(n)/det A^e over the hemisphere ({label})"),
+                x_label: "azimuth φ from e1 towards e2 (deg)".into(),
+                y_label: "polar angle θ from e3 (deg)".into(),
+                z_label: "det A / det A^e".into(),
+                x: azimuth,
+                y: polar,
+                z,
+            },
+        )?;
+    }
+    Ok(())
+}
+
 /// Writes `history.csv`, the plots and, last, `summary.json`.
 pub fn write_outputs(
     prep: &PreparedPoint,
@@ -366,6 +460,7 @@ pub fn write_outputs(
     pr.results.history.write_csv(&out.join("history.csv"))?;
     if prep.case.output.plots {
         plots(prep, &pr.results, out)?;
+        bifurcation_plots(prep, pr, out)?;
     }
     let mut summary = summary_head(
         &prep.file,

@@ -45,7 +45,11 @@ pub fn acoustic_tensor(tangent: &Mandel4, normal: &Vector3<f64>) -> Matrix3<f64>
 ///
 /// Equals 1 for the elastic tangent and changes sign at loss of ellipticity. A zero or
 /// non-finite normal gives NaN.
-pub fn det_ratio(tangent: &Mandel4, elasticity: &IsotropicElasticity, normal: &Vector3<f64>) -> f64 {
+pub fn det_ratio(
+    tangent: &Mandel4,
+    elasticity: &IsotropicElasticity,
+    normal: &Vector3<f64>,
+) -> f64 {
     let length = normal.norm();
     if !(length.is_finite() && length > 0.0) {
         return f64::NAN;
@@ -154,7 +158,9 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn nonsymmetric_tangent() -> Mandel4 {
-        Mandel4::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 4.0 + if i == j { 20.0 } else { 0.0 })
+        Mandel4::from_fn(|i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 4.0 + if i == j { 20.0 } else { 0.0 }
+        })
     }
 
     #[test]
@@ -163,7 +169,8 @@ mod tests {
         let el = IsotropicElasticity::new(2.0e11, 0.3).unwrap();
         let n = Vector3::new(0.3, -0.5, 0.8).normalize();
         let a = acoustic_tensor(&el.stiffness(), &n);
-        let expected = el.shear() * Matrix3::identity() + (el.lame() + el.shear()) * n * n.transpose();
+        let expected =
+            el.shear() * Matrix3::identity() + (el.lame() + el.shear()) * n * n.transpose();
         assert_relative_eq!(a, expected, max_relative = 1e-14, epsilon = 1e-3);
         assert_relative_eq!(det_ratio(&el.stiffness(), &el, &n), 1.0, epsilon = 1e-13);
         // Non-symmetric D: compare with the explicit 81-component contraction.
@@ -198,7 +205,11 @@ mod tests {
             assert_relative_eq!(g[p], fd, max_relative = 1e-7, epsilon = 1e-8);
         }
         let a = acoustic_tensor(&d, &n);
-        assert_relative_eq!(adjugate(&a) * a, a.determinant() * Matrix3::identity(), epsilon = 1e-9);
+        assert_relative_eq!(
+            adjugate(&a) * a,
+            a.determinant() * Matrix3::identity(),
+            epsilon = 1e-9
+        );
     }
 
     #[test]
@@ -225,6 +236,9 @@ mod tests {
         assert_eq!(null_vector(&Matrix3::zeros(), &n), Some(n));
         let el = IsotropicElasticity::new(1.0, 0.25).unwrap();
         assert!(det_ratio(&el.stiffness(), &el, &Vector3::zeros()).is_nan());
-        assert_eq!(canonical_sign(&Vector3::new(0.0, -1.0, 2.0)), Vector3::new(0.0, 1.0, -2.0));
+        assert_eq!(
+            canonical_sign(&Vector3::new(0.0, -1.0, 2.0)),
+            Vector3::new(0.0, 1.0, -2.0)
+        );
     }
 }

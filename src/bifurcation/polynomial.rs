@@ -215,7 +215,12 @@ mod tests {
             let (v, g, h) = form.derivatives(&n);
             assert_relative_eq!(form.value(&n) * form.scale, direct, max_relative = 1e-12);
             assert_relative_eq!(v * form.scale, direct, max_relative = 1e-12);
-            assert_relative_eq!(g * form.scale, det_gradient(&d, &n), max_relative = 1e-11, epsilon = 1e-9);
+            assert_relative_eq!(
+                g * form.scale,
+                det_gradient(&d, &n),
+                max_relative = 1e-11,
+                epsilon = 1e-9
+            );
             let step = 1e-6;
             for q in 0..3 {
                 let mut e = Vector3::zeros();

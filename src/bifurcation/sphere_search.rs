@@ -153,7 +153,10 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
         return Localization::at_normal(tangent, elasticity, &Vector3::x(), 1);
     }
     let mut samples = [(0.0_f64, Vector3::zeros()); FIBONACCI_POINTS];
-    for (slot, n) in samples.iter_mut().zip(fibonacci_hemisphere(FIBONACCI_POINTS)) {
+    for (slot, n) in samples
+        .iter_mut()
+        .zip(fibonacci_hemisphere(FIBONACCI_POINTS))
+    {
         *slot = (form.value(&n), n);
     }
     let mut evaluations = FIBONACCI_POINTS;
@@ -255,9 +258,17 @@ mod tests {
         let mut d = el.stiffness();
         d[(1, 1)] -= delta;
         let loc = search(&d, &el);
-        assert_relative_eq!(loc.det_ratio, 1.0 - delta * m / (4.0 * g * (lame + g)), epsilon = 1e-13);
+        assert_relative_eq!(
+            loc.det_ratio,
+            1.0 - delta * m / (4.0 * g * (lame + g)),
+            epsilon = 1e-13
+        );
         assert_relative_eq!(loc.normal.y.powi(2), m / (2.0 * (lame + g)), epsilon = 1e-9);
-        assert_relative_eq!(loc.det_ratio, det_ratio(&d, &el, &loc.normal), epsilon = 1e-15);
+        assert_relative_eq!(
+            loc.det_ratio,
+            det_ratio(&d, &el, &loc.normal),
+            epsilon = 1e-15
+        );
         let a = crate::bifurcation::acoustic_tensor(&d, &loc.normal);
         let smallest = a.singular_values().min();
         assert_relative_eq!((a * loc.mode).norm(), smallest, max_relative = 1e-10);
@@ -275,7 +286,9 @@ mod tests {
         let zero = search(&Mandel4::zeros(), &el);
         assert_eq!(zero.det_ratio, 0.0);
         assert!(zero.normal.iter().all(|v| v.is_finite()));
-        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros()).det_ratio.is_nan());
+        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros())
+            .det_ratio
+            .is_nan());
         assert!(evaluate_normal(&d, &el, &Vector3::x()).det_ratio.is_nan());
     }
 }

@@ -10,5 +10,5 @@ pub mod run;
 pub use ledger::EnergyLedger;
 pub use mixed::{solve_step, SolverSettings, StepFailure};
 pub use path::{Control, LoadingPath, Target};
-pub use probe::{NoProbe, StepProbe};
+pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, StepProbe};
 pub use run::{run_path, Onset, PointRecord, PointRun, RunError, ONSET_TIME_TOLERANCE};

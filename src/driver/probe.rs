@@ -32,3 +32,56 @@ impl<B: Behaviour> StepProbe<B> for NoProbe {
         None
     }
 }
+
+/// The localization analysis of `[bifurcation]`: `min_n det A(n)/det A^e` on the chosen tangent.
+///
+/// ```text
+/// CONSISTENT = false: A from the continuum tangent D_ep (theory A.7, the default)
+/// CONSISTENT = true:  A from the consistent tangent dσ_{n+1}/dε_{n+1} (theory A.6)
+/// ```
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LocalizationProbe<const CONSISTENT: bool>;
+
+/// One localization sample: the analysis and the tangent it was made on (for plots).
+#[derive(Debug, Clone, Copy)]
+pub struct LocalizationSample {
+    /// The search result.
+    pub localization: crate::bifurcation::Localization,
+    /// The tangent analysed.
+    pub tangent: crate::tensor::Mandel4,
+}
+
+impl LocalizationSample {
+    /// The sample of a tangent (the virgin state uses the elastic stiffness).
+    pub fn of(
+        tangent: crate::tensor::Mandel4,
+        elasticity: &crate::elasticity::IsotropicElasticity,
+    ) -> Self {
+        Self {
+            localization: crate::bifurcation::search(&tangent, elasticity),
+            tangent,
+        }
+    }
+}
+
+impl<B: Behaviour, const CONSISTENT: bool> StepProbe<B> for LocalizationProbe<CONSISTENT> {
+    type Sample = LocalizationSample;
+    const REQUEST: TangentRequest = if CONSISTENT {
+        TangentRequest::CONSISTENT
+    } else {
+        TangentRequest::CONTINUUM
+    };
+    fn sample(&self, behaviour: &B, update: &Update<B::State>) -> LocalizationSample {
+        let tangent = if CONSISTENT {
+            update.consistent_tangent
+        } else {
+            update.continuum_tangent
+        };
+        // A behaviour that cannot provide the tangent gives a NaN ratio rather than a guess.
+        let tangent = tangent.unwrap_or_else(|| crate::tensor::Mandel4::from_element(f64::NAN));
+        LocalizationSample::of(tangent, behaviour.elasticity())
+    }
+    fn indicator(sample: &LocalizationSample) -> Option<f64> {
+        Some(sample.localization.det_ratio)
+    }
+}
