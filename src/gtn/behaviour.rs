@@ -1,0 +1,433 @@
+//! The GTN behaviour: state, the effect-generic model type and its [`Behaviour`] update
+//! (theory A.5–A.7).
+//!
+//! # After failure
+//! A point fails when f* would reach 0.985 f_u within a step (or a softening matrix would reach
+//! σ_y < 10⁻³ σ_0). From then on it is "rubble" without cohesion or friction:
+//!
+//! ```text
+//! θ_{n+1} = θ_n + tr Δε,   θ_n = σ_m,n/K + g_n,   g = ln((1 − f_fail)/(1 − f)) ≥ 0 (the opening)
+//! θ ≥ 0 (open):   σ = 0,          f = 1 − (1 − f_fail) e^{−θ}
+//! θ < 0 (closed): σ = K θ I,      f = f_fail
+//! ```
+//!
+//! so it carries no tension and no shear, but re-closed rubble resists compression elastically
+//! (what the MPM needs so that a failed particle neither crashes nor interpenetrates).
+//! f_fail is the porosity at f* = 0.985 f_u. The opening is remembered through f, so a gap must
+//! close before compression is transmitted. The opening strain saturates at θ = 30 (f < 1).
+
+use super::hardening::{HardeningLaw, LinearHardening, NoHardening};
+use super::parameters::GtnParameters;
+use super::porosity::{
+    ultimate_porosity, ChuNeedleman, CoalescenceLaw, NoCoalescence, NoNucleation, NucleationLaw,
+    TvergaardNeedleman, FAILURE_FRACTION,
+};
+use super::return_map::{self, Return, Trial};
+use super::tangent;
+use super::yield_function::YieldTerms;
+use crate::elasticity::IsotropicElasticity;
+use crate::error::{MaterialError, ParameterError};
+use crate::material::{Behaviour, TangentRequest, Update};
+use crate::tensor::{self, Mandel, Mandel4};
+
+/// Largest opening volumetric strain remembered by a failed point (keeps f < 1 in f64).
+const MAX_OPENING: f64 = 30.0;
+
+/// State of a GTN material point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GtnState {
+    /// Stress σ (Pa).
+    pub stress: Mandel,
+    /// Plastic strain ε_p (for a failed point, all strain that is not elastic).
+    pub plastic_strain: Mandel,
+    /// Matrix equivalent plastic strain ε_M.
+    pub matrix_plastic_strain: f64,
+    /// Porosity f.
+    pub porosity: f64,
+    /// True once the point has failed (see the module documentation).
+    pub failed: bool,
+}
+
+/// A law that can be built from [`GtnParameters`] when the parameters ask for it.
+pub trait FromParameters: Sized {
+    /// The law, or an error when the parameters do not match this instantiation.
+    fn from_parameters(params: &GtnParameters) -> Result<Self, ParameterError>;
+}
+
+impl FromParameters for NoHardening {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        if p.hardening_modulus == 0.0 {
+            Ok(NoHardening)
+        } else {
+            Err(ParameterError::new(
+                "hardening_modulus",
+                p.hardening_modulus,
+                "[0, 0] for the non-hardening instantiation",
+            ))
+        }
+    }
+}
+
+impl FromParameters for LinearHardening {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        Ok(LinearHardening {
+            modulus: p.hardening_modulus,
+        })
+    }
+}
+
+impl FromParameters for NoCoalescence {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        match p.coalescence {
+            None => Ok(NoCoalescence),
+            Some(c) => Err(ParameterError::new(
+                "critical_porosity",
+                c.critical_porosity,
+                "absent for the instantiation without coalescence",
+            )),
+        }
+    }
+}
+
+impl FromParameters for TvergaardNeedleman {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        match p.coalescence {
+            Some(c) => Ok(TvergaardNeedleman::new(c, ultimate_porosity(p.q1, p.q3))),
+            None => Err(ParameterError::new(
+                "critical_porosity",
+                f64::NAN,
+                "present for the instantiation with coalescence",
+            )),
+        }
+    }
+}
+
+impl FromParameters for NoNucleation {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        match p.nucleation {
+            None => Ok(NoNucleation),
+            Some(n) => Err(ParameterError::new(
+                "volume_fraction",
+                n.volume_fraction,
+                "absent for the instantiation without nucleation",
+            )),
+        }
+    }
+}
+
+impl FromParameters for ChuNeedleman {
+    fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
+        match p.nucleation {
+            Some(n) => Ok(ChuNeedleman(n)),
+            None => Err(ParameterError::new(
+                "volume_fraction",
+                f64::NAN,
+                "present for the instantiation with nucleation",
+            )),
+        }
+    }
+}
+
+/// The GTN behaviour with its optional effects compiled in (`LinearHardening`,
+/// `TvergaardNeedleman`, `ChuNeedleman`) or out (`NoHardening`, `NoCoalescence`,
+/// `NoNucleation`, zero-sized). Build it with [`Gtn::new`] or [`super::dispatch`].
+///
+/// ```text
+/// Φ = (q/σ_y)² + 2 q1 f* cosh(3 q2 σ_m/(2σ_y)) − 1 − q3 f*² ≤ 0      (theory A.2)
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Gtn<H = NoHardening, C = NoCoalescence, N = NoNucleation> {
+    pub(crate) params: GtnParameters,
+    pub(crate) hardening: H,
+    pub(crate) coalescence: C,
+    pub(crate) nucleation: N,
+    pub(crate) bulk: f64,
+    pub(crate) shear: f64,
+    pub(crate) stiffness: Mandel4,
+    /// 0.985 f_u, the largest f* a converged step may reach.
+    pub(crate) cap_effective: f64,
+    /// f_fail: the porosity whose f* is `cap_effective`.
+    pub(crate) cap_porosity: f64,
+}
+
+impl<H, C, N> Gtn<H, C, N>
+where
+    H: HardeningLaw + FromParameters,
+    C: CoalescenceLaw + FromParameters,
+    N: NucleationLaw + FromParameters,
+{
+    /// Validates `params` and builds this instantiation; fails if the parameters ask for an
+    /// effect the instantiation leaves out (or the reverse for coalescence and nucleation).
+    pub fn new(params: GtnParameters) -> Result<Self, ParameterError> {
+        params.validate()?;
+        let coalescence = C::from_parameters(&params)?;
+        let cap_effective = FAILURE_FRACTION * ultimate_porosity(params.q1, params.q3);
+        Ok(Self {
+            hardening: H::from_parameters(&params)?,
+            coalescence,
+            nucleation: N::from_parameters(&params)?,
+            bulk: params.elasticity.bulk(),
+            shear: params.elasticity.shear(),
+            stiffness: params.elasticity.stiffness(),
+            cap_effective,
+            cap_porosity: coalescence.porosity_of(cap_effective),
+            params,
+        })
+    }
+}
+
+impl<H, C, N> Gtn<H, C, N> {
+    /// The parameters.
+    pub fn parameters(&self) -> &GtnParameters {
+        &self.params
+    }
+
+    /// f_fail, the porosity at which a point is declared failed (f* = 0.985 f_u).
+    pub fn failure_porosity(&self) -> f64 {
+        self.cap_porosity
+    }
+}
+
+impl<H, C, N> Gtn<H, C, N>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    /// The step that fails a point: stress released, the elastic energy it held dissipated.
+    ///
+    /// ```text
+    /// σ_{n+1} = 0,  Δε_p = Δε + C⁻¹σ_n,  D_inc = ½ σ_n:Δε + ½ σ_n:C⁻¹:σ_n   (energy balance)
+    /// ```
+    fn fail(&self, state: &GtnState, de: &Mandel, em: f64) -> Update<GtnState> {
+        let el = &self.params.elasticity;
+        let released = el.stored_energy(&state.stress);
+        Update {
+            state: GtnState {
+                stress: Mandel::zeros(),
+                plastic_strain: state.plastic_strain + de + el.strain(&state.stress),
+                matrix_plastic_strain: em.max(state.matrix_plastic_strain),
+                porosity: self.cap_porosity.max(state.porosity),
+                failed: true,
+            },
+            consistent_tangent: None,
+            continuum_tangent: None,
+            plastic_dissipation: 0.5 * state.stress.dot(de) + released,
+            decohesion_dissipation: 0.0,
+        }
+    }
+
+    /// Update of a failed point (module documentation, "After failure").
+    fn failed_update(&self, state: &GtnState, de: &Mandel, request: TangentRequest) -> Update<GtnState> {
+        let k = self.bulk;
+        let f_fail = self.cap_porosity;
+        let sm_n = tensor::mean(&state.stress);
+        let opening = ((1.0 - f_fail) / (1.0 - state.porosity)).ln().max(0.0);
+        let theta = (sm_n / k + opening + tensor::trace(de)).min(MAX_OPENING);
+        let (sm, f, tangent) = if theta >= 0.0 {
+            (0.0, 1.0 - (1.0 - f_fail) * (-theta).exp(), Mandel4::zeros())
+        } else {
+            let i = tensor::identity();
+            (k * theta, f_fail, k * i * i.transpose())
+        };
+        let stress = sm * tensor::identity();
+        let el = &self.params.elasticity;
+        let dep = de - el.strain(&(stress - state.stress));
+        Update {
+            state: GtnState {
+                stress,
+                plastic_strain: state.plastic_strain + dep,
+                matrix_plastic_strain: state.matrix_plastic_strain,
+                porosity: f,
+                failed: true,
+            },
+            consistent_tangent: request.consistent.then_some(tangent),
+            continuum_tangent: request.continuum.then_some(tangent),
+            plastic_dissipation: stress.dot(&dep),
+            decohesion_dissipation: 0.0,
+        }
+    }
+}
+
+impl<H, C, N> Behaviour for Gtn<H, C, N>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    type State = GtnState;
+
+    fn elasticity(&self) -> &IsotropicElasticity {
+        &self.params.elasticity
+    }
+
+    fn stress_scale(&self) -> f64 {
+        self.params.yield_stress
+    }
+
+    fn initial_state(&self) -> GtnState {
+        GtnState {
+            stress: Mandel::zeros(),
+            plastic_strain: Mandel::zeros(),
+            matrix_plastic_strain: 0.0,
+            porosity: self.params.porosity,
+            failed: false,
+        }
+    }
+
+    /// One implicit GTN step (theory A.5): elastic trial, yield check, return map, tangents.
+    ///
+    /// ```text
+    /// σ_tr = σ_n + C:Δε;  Φ(σ_tr) ≤ 0 ⇒ elastic;  else σ = σ_m I + (q/q_tr) s_tr,
+    /// Δε_p = Δε_v I/3 + Δε_q N,  D_inc = σ_{n+1}:Δε_p = σ_m Δε_v + q Δε_q
+    /// ```
+    fn update(
+        &self,
+        state: &GtnState,
+        de: &Mandel,
+        request: TangentRequest,
+    ) -> Result<Update<GtnState>, MaterialError> {
+        if !de.iter().all(|v| v.is_finite()) {
+            return Err(MaterialError::NonFinite("strain increment"));
+        }
+        if !(state.stress.iter().all(|v| v.is_finite())
+            && state.porosity.is_finite()
+            && state.matrix_plastic_strain.is_finite())
+        {
+            return Err(MaterialError::NonFinite("gtn state"));
+        }
+        if !(0.0..1.0).contains(&state.porosity) {
+            return Err(MaterialError::Parameter(ParameterError::new(
+                "porosity",
+                state.porosity,
+                "[0, 1) in a state",
+            )));
+        }
+        if state.failed {
+            return Ok(self.failed_update(state, de, request));
+        }
+        let p = &self.params;
+        let (k, g) = (self.bulk, self.shear);
+        let stress_tr = state.stress + self.stiffness * de;
+        let sm_tr = tensor::mean(&stress_tr);
+        let s_tr = tensor::deviator(&stress_tr);
+        let q_tr = (1.5 * s_tr.norm_squared()).sqrt();
+        let n = if q_tr > 0.0 {
+            (1.5 / q_tr) * s_tr
+        } else {
+            Mandel::zeros()
+        };
+        let em_n = state.matrix_plastic_strain;
+        let f_n = state.porosity;
+        let (fs_n, _) = self.coalescence.effective(f_n);
+        if fs_n >= self.cap_effective {
+            let mut u = self.fail(state, de, em_n);
+            u.consistent_tangent = request.consistent.then(Mandel4::zeros);
+            u.continuum_tangent = request.continuum.then(Mandel4::zeros);
+            return Ok(u);
+        }
+        let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
+        let trial_terms = YieldTerms::new(p.q1, p.q2, p.q3, sm_tr, q_tr, sy_n, fs_n);
+        if trial_terms.r_phi <= 0.0 {
+            return Ok(Update {
+                state: GtnState {
+                    stress: stress_tr,
+                    ..*state
+                },
+                consistent_tangent: request.consistent.then_some(self.stiffness),
+                continuum_tangent: request.continuum.then_some(self.stiffness),
+                plastic_dissipation: 0.0,
+                decohesion_dissipation: 0.0,
+            });
+        }
+        let trial = Trial {
+            sm: sm_tr,
+            q: q_tr,
+            em: em_n,
+            f: f_n,
+        };
+        let pl = match return_map::solve(self, &trial, request.consistent)? {
+            Return::Plastic(pl) => pl,
+            Return::Failed { em } => {
+                let mut u = self.fail(state, de, em);
+                u.consistent_tangent = request.consistent.then(Mandel4::zeros);
+                u.continuum_tangent = request.continuum.then(Mandel4::zeros);
+                return Ok(u);
+            }
+        };
+        let ratio = if q_tr > 0.0 { pl.q / q_tr } else { 0.0 };
+        let stress = pl.sm * tensor::identity() + ratio * s_tr;
+        let dep = (pl.dev / 3.0) * tensor::identity() + pl.deq * n;
+        let consistent_tangent = if request.consistent {
+            Some(tangent::consistent_tangent(
+                &self.stiffness,
+                k,
+                g,
+                p.q1,
+                p.q2,
+                &n,
+                q_tr,
+                &pl,
+            )?)
+        } else {
+            None
+        };
+        let continuum_tangent = if request.continuum {
+            Some(tangent::continuum_tangent(
+                &self.stiffness,
+                k,
+                g,
+                [p.q1, p.q2, p.q3],
+                self.hardening.modulus(),
+                &self.nucleation,
+                &n,
+                &pl,
+            )?)
+        } else {
+            None
+        };
+        Ok(Update {
+            state: GtnState {
+                stress,
+                plastic_strain: state.plastic_strain + dep,
+                matrix_plastic_strain: pl.em,
+                porosity: pl.f.max(0.0),
+                failed: false,
+            },
+            consistent_tangent,
+            continuum_tangent,
+            plastic_dissipation: pl.sm * pl.dev + pl.q * pl.deq,
+            decohesion_dissipation: 0.0,
+        })
+    }
+
+    fn stress(&self, state: &GtnState) -> Mandel {
+        state.stress
+    }
+
+    fn porosity(&self, state: &GtnState) -> f64 {
+        state.porosity
+    }
+
+    fn matrix_plastic_strain(&self, state: &GtnState) -> f64 {
+        state.matrix_plastic_strain
+    }
+
+    fn failed(&self, state: &GtnState) -> bool {
+        state.failed
+    }
+
+    fn effects(&self) -> Vec<&'static str> {
+        let mut e = Vec::new();
+        if C::ACTIVE {
+            e.push("coalescence");
+        }
+        if N::ACTIVE {
+            e.push("nucleation");
+        }
+        if H::ACTIVE {
+            e.push("hardening");
+        }
+        e
+    }
+}

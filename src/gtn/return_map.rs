@@ -1,0 +1,744 @@
+//! Aravas-type implicit return map of the GTN model (theory A.5).
+//!
+//! Two instantiations, chosen at compile time by the laws of the behaviour:
+//!
+//! * **reduced** (no hardening, no nucleation — the seed case and the MPM hot loop): f is an
+//!   explicit function of Δε_v (exponential `f = 1 − (1−f_n) e^{−Δε_v}` or backward Euler
+//!   `f = (f_n + Δε_v)/(1 + Δε_v)`) and σ_y is constant, so the system is 2×2 in
+//!   (Δε_v, Δε_q); ε_M follows from R3 afterwards;
+//! * **full** (hardening and/or nucleation): 4×4 in (Δε_v, Δε_q, ε_M, f).
+//!
+//! ```text
+//! σ_m = σ_m,tr − K Δε_v,   q = q_tr − 3G Δε_q,   σ_y = σ_y(ε_M),   f* = f*(f)
+//! R1 = σ_y (Δε_v Φ_q − Δε_q Φ_m)/S = 2 Δε_v p − (3/2) q2 Δε_q ŝ
+//! R2 = ln S − ln(1 + q3 f*²)                                         (⇔ Φ = 0)
+//! R3 = (1 − f)(ε_M − ε_M,n) − (σ_m Δε_v + q Δε_q)/σ_y
+//! R4 = f − f_n + (1 − f_n) expm1(−Δε_v) − [F(ε_M) − F(ε_M,n)]      (exponential)
+//!    = f − f_n − (1 − f) Δε_v − A(ε_M)(ε_M − ε_M,n)                  (backward Euler)
+//! ```
+//!
+//! R1 and R2 are theory A.5's residuals divided by S (see `yield_function`), which has the same
+//! zero set and the same solution sensitivities, but stays finite for any trial state.
+//! The Newton iteration is safeguarded: a backtracking line search on |R|, and bounds
+//! 0 ≤ Δε_q ≤ q_tr/(3G), f ≥ 0 (approached geometrically), f* ≤ 0.985 f_u, ε_M ≥ ε_M,n and
+//! σ_y ≥ 10⁻³ σ_0. A step whose solution lies beyond f* = 0.985 f_u (or beyond the softening
+//! bound) fails the point instead of returning a stress.
+
+use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
+
+use super::behaviour::Gtn;
+use super::hardening::{HardeningLaw, MIN_FLOW_STRESS_FRACTION};
+use super::parameters::PorosityUpdate;
+use super::porosity::{CoalescenceLaw, NucleationLaw};
+use super::yield_function::YieldTerms;
+use crate::error::MaterialError;
+
+/// Newton iteration limit.
+const MAX_ITERATIONS: usize = 100;
+/// Relative residual tolerance (relative to the magnitude of the terms of each residual).
+const TOLERANCE: f64 = 1e-13;
+/// Relative residual accepted when the line search can no longer reduce |R| (rounding floor).
+const STALL_TOLERANCE: f64 = 1e-9;
+/// Geometric approach factor towards the bound f ≥ 0.
+const POROSITY_FLOOR_FRACTION: f64 = 0.1;
+
+/// The elastic trial state of a step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trial {
+    /// σ_m,tr.
+    pub sm: f64,
+    /// q_tr.
+    pub q: f64,
+    /// ε_M,n.
+    pub em: f64,
+    /// f_n.
+    pub f: f64,
+}
+
+/// A converged plastic return.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Plastic {
+    /// Δε_v.
+    pub dev: f64,
+    /// Δε_q.
+    pub deq: f64,
+    /// ε_M,n+1.
+    pub em: f64,
+    /// f_n+1.
+    pub f: f64,
+    /// σ_m,n+1.
+    pub sm: f64,
+    /// q_n+1.
+    pub q: f64,
+    /// σ_y(ε_M,n+1).
+    pub sy: f64,
+    /// f*(f_n+1).
+    pub fs: f64,
+    /// κ = df*/df at f_n+1.
+    pub kappa: f64,
+    /// `[[dΔε_v/dσ_m,tr, dΔε_v/dq_tr], [dΔε_q/dσ_m,tr, dΔε_q/dq_tr]]` (theory A.6), if requested.
+    pub sensitivity: Option<[[f64; 2]; 2]>,
+}
+
+/// Result of the return map.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Return {
+    /// A converged plastic state.
+    Plastic(Plastic),
+    /// The step drives f* beyond 0.985 f_u (or σ_y to zero): the point fails.
+    Failed {
+        /// ε_M reached when the failure was detected.
+        em: f64,
+    },
+}
+
+/// Residuals R1, R2, their magnitudes and their partials in (σ_m, q, σ_y, f*).
+struct YieldResiduals {
+    r1: f64,
+    r2: f64,
+    m1: f64,
+    d1: [f64; 4],
+    d2: [f64; 4],
+    p: f64,
+    s_hat: f64,
+}
+
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn yield_residuals(
+    q1: f64,
+    q2: f64,
+    q3: f64,
+    dev: f64,
+    deq: f64,
+    sm: f64,
+    q: f64,
+    sy: f64,
+    fs: f64,
+) -> YieldResiduals {
+    let t = YieldTerms::new(q1, q2, q3, sm, q, sy, fs);
+    let dl = t.d_ln_s(q2, sy);
+    let ds = t.d_s_hat(q2, sy, &dl);
+    let dp = t.d_p(sy, &dl);
+    let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
+    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs();
+    let mut d1 = [0.0; 4];
+    for k in 0..4 {
+        d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];
+    }
+    let d2 = [
+        dl[0],
+        dl[1],
+        dl[2],
+        dl[3] - 2.0 * q3 * fs / (1.0 + q3 * fs * fs),
+    ];
+    YieldResiduals {
+        r1,
+        r2: t.r_phi,
+        m1,
+        d1,
+        d2,
+        p: t.p,
+        s_hat: t.s_hat,
+    }
+}
+
+/// Porosity as an explicit function of Δε_v at a fixed nucleated fraction ΔF, with df/dΔε_v.
+///
+/// ```text
+/// exponential:    f = f_n − (1 − f_n) expm1(−Δε_v) + ΔF,   f' = (1 − f_n) e^{−Δε_v}
+/// backward Euler: f = (f_n + Δε_v + ΔF)/(1 + Δε_v),        f' = (1 − f_n − ΔF)/(1 + Δε_v)²
+/// ```
+#[inline]
+fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64) -> (f64, f64) {
+    match update {
+        PorosityUpdate::Exponential => (
+            fn_ - (1.0 - fn_) * (-dev).exp_m1() + nucleated,
+            (1.0 - fn_) * (-dev).exp(),
+        ),
+        PorosityUpdate::BackwardEuler => {
+            let d = 1.0 + dev;
+            ((fn_ + dev + nucleated) / d, (1.0 - fn_ - nucleated) / (d * d))
+        }
+    }
+}
+
+/// Inverse of [`explicit_porosity`]: the Δε_v that gives porosity f.
+#[inline]
+fn volumetric_of_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, f: f64) -> f64 {
+    match update {
+        PorosityUpdate::Exponential => ((1.0 - fn_) / (1.0 - f + nucleated)).ln(),
+        PorosityUpdate::BackwardEuler => (f - fn_ - nucleated) / (1.0 - f),
+    }
+}
+
+/// Solves the return map from a trial state known to be outside the yield surface.
+///
+/// `pinned` (q_tr = 0): Δε_q is fixed at 0 and R1 is replaced by Δε_q = 0 (theory A.5 special case).
+pub(crate) fn solve<H, C, N>(
+    model: &Gtn<H, C, N>,
+    trial: &Trial,
+    want_sensitivity: bool,
+) -> Result<Return, MaterialError>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    if !N::ACTIVE && trial.f == 0.0 {
+        // Without nucleation f ≡ 0 solves the growth ODE exactly; the implicit system also
+        // admits a spurious f > 0 root for large steps, so take the von Mises branch directly.
+        radial_return(model, trial)
+    } else if H::ACTIVE || N::ACTIVE {
+        solve_full(model, trial, want_sensitivity)
+    } else {
+        solve_reduced(model, trial, model.params.yield_stress, 0.0, want_sensitivity)
+    }
+}
+
+/// The 2×2 system in (Δε_v, Δε_q) at a fixed flow stress `sy` and a fixed nucleated
+/// fraction `nucleated` (0 without nucleation): Newton from (0, 0); if that fails, a
+/// bracketing solve on the plastic multiplier (see [`bracket_reduced`]) followed by Newton.
+fn solve_reduced<H, C, N>(
+    model: &Gtn<H, C, N>,
+    trial: &Trial,
+    sy: f64,
+    nucleated: f64,
+    want_sensitivity: bool,
+) -> Result<Return, MaterialError>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    let sys = Reduced::new(model, trial, sy, nucleated);
+    let mut outcome = sys.newton(0.0, 0.0);
+    if outcome.is_err() {
+        match bracket_reduced(&sys) {
+            Some((dev, deq)) => outcome = sys.newton(dev, deq),
+            None => return Ok(Return::Failed { em: trial.em }),
+        }
+    }
+    let (dev, deq, e) = match outcome {
+        Ok(v) => v,
+        Err(e) => {
+            if e.fs >= FAILED_FS_FRACTION * model.cap_effective {
+                return Ok(Return::Failed { em: trial.em });
+            }
+            return Err(MaterialError::NotConverged {
+                solver: "gtn return map (2x2)",
+                iterations: MAX_ITERATIONS,
+                residual: e.r.amax(),
+            });
+        }
+    };
+    let sm = trial.sm - sys.k * dev;
+    let q = (trial.q - 3.0 * sys.g * deq).max(0.0);
+    let work = sm * dev + q * deq;
+    let em = trial.em + work / ((1.0 - e.f) * sy);
+    let sensitivity = if want_sensitivity {
+        let s = e.j.lu().solve(&(-e.b)).ok_or(MaterialError::NonFinite(
+            "gtn consistent tangent (singular 2x2 Jacobian)",
+        ))?;
+        Some([[s[(0, 0)], s[(0, 1)]], [s[(1, 0)], s[(1, 1)]]])
+    } else {
+        None
+    };
+    Ok(Return::Plastic(Plastic {
+        dev,
+        deq,
+        em,
+        f: e.f,
+        sm,
+        q,
+        sy,
+        fs: e.fs,
+        kappa: e.kappa,
+        sensitivity,
+    }))
+}
+
+/// Residuals and Jacobian of the reduced system at one iterate.
+struct ReducedEval {
+    r: Vector2<f64>,
+    m: [f64; 2],
+    j: Matrix2<f64>,
+    b: Matrix2<f64>,
+    f: f64,
+    fs: f64,
+    kappa: f64,
+}
+
+impl ReducedEval {
+    fn converged(&self, tol: f64) -> bool {
+        self.r[0].abs() <= tol * self.m[0] && self.r[1].abs() <= tol * self.m[1]
+    }
+}
+
+/// The reduced 2×2 system of one step.
+struct Reduced<'a, C: CoalescenceLaw> {
+    coalescence: &'a C,
+    k: f64,
+    g: f64,
+    q: [f64; 3],
+    update: PorosityUpdate,
+    trial: Trial,
+    sy: f64,
+    nucleated: f64,
+    pinned: bool,
+    deq_max: f64,
+    dev_cap: f64,
+}
+
+impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
+    fn new<H, N>(model: &'a Gtn<H, C, N>, trial: &Trial, sy: f64, nucleated: f64) -> Self {
+        let p = &model.params;
+        let update = p.porosity_update;
+        Self {
+            coalescence: &model.coalescence,
+            k: model.bulk,
+            g: model.shear,
+            q: [p.q1, p.q2, p.q3],
+            update,
+            trial: *trial,
+            sy,
+            nucleated,
+            pinned: trial.q == 0.0,
+            deq_max: trial.q / (3.0 * model.shear),
+            dev_cap: volumetric_of_porosity(update, trial.f, nucleated, model.cap_porosity),
+        }
+    }
+
+    #[inline]
+    fn eval(&self, dev: f64, deq: f64) -> ReducedEval {
+        let [q1, q2, q3] = self.q;
+        let (k, g) = (self.k, self.g);
+        let (f, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+        let (fs, kappa) = self.coalescence.effective(f.max(0.0));
+        let sm = self.trial.sm - k * dev;
+        let q = (self.trial.q - 3.0 * g * deq).max(0.0);
+        let y = yield_residuals(q1, q2, q3, dev, deq, sm, q, self.sy, fs);
+        let dfs = kappa * df;
+        let (r1, m1, row1, b1) = if self.pinned {
+            (deq, deq.abs(), [0.0, 1.0], [0.0, 0.0])
+        } else {
+            (
+                y.r1,
+                y.m1,
+                [
+                    2.0 * y.p - k * y.d1[0] + y.d1[3] * dfs,
+                    -1.5 * q2 * y.s_hat - 3.0 * g * y.d1[1],
+                ],
+                [y.d1[0], y.d1[1]],
+            )
+        };
+        ReducedEval {
+            r: Vector2::new(r1, y.r2),
+            m: [m1, 1.0],
+            j: Matrix2::new(
+                row1[0],
+                row1[1],
+                -k * y.d2[0] + y.d2[3] * dfs,
+                -3.0 * g * y.d2[1],
+            ),
+            b: Matrix2::new(b1[0], b1[1], y.d2[0], y.d2[1]),
+            f,
+            fs,
+            kappa,
+        }
+    }
+
+    /// Safeguarded Newton from (dev, deq); `Err` carries the last iterate when it fails.
+    fn newton(&self, dev0: f64, deq0: f64) -> Result<(f64, f64, ReducedEval), ReducedEval> {
+        let (mut dev, mut deq) = (dev0, deq0);
+        let mut e = self.eval(dev, deq);
+        let mut iterations = 0;
+        let mut ok = e.converged(TOLERANCE);
+        while !ok && iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let Some(step) = e.j.lu().solve(&(-e.r)) else {
+                break;
+            };
+            let (f_old, r_old) = (e.f, e.r.norm());
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                let mut dn = dev + alpha * step[0];
+                let qn = if self.pinned {
+                    0.0
+                } else {
+                    (deq + alpha * step[1]).clamp(0.0, self.deq_max)
+                };
+                // f ≥ 0 approached geometrically; f* ≤ cap
+                let (f_new, _) = explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
+                if f_new < POROSITY_FLOOR_FRACTION * f_old {
+                    dn = volumetric_of_porosity(
+                        self.update,
+                        self.trial.f,
+                        self.nucleated,
+                        POROSITY_FLOOR_FRACTION * f_old,
+                    );
+                }
+                dn = dn.min(self.dev_cap);
+                let en = self.eval(dn, qn);
+                if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
+                    dev = dn;
+                    deq = qn;
+                    e = en;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+            ok = e.converged(TOLERANCE);
+        }
+        if ok || e.converged(STALL_TOLERANCE) {
+            Ok((dev, deq, e))
+        } else {
+            Err(e)
+        }
+    }
+
+    /// Δε_v on the normality ray of multiplier μ (see [`bracket_reduced`]), by a bracketed
+    /// Newton on ψ(Δε_v) = ln|Δε_v| − ln(μ c f*) − ln|sinh x| (monotone, overflow-free).
+    fn normal_volumetric(&self, mu: f64) -> f64 {
+        let [q1, q2, _] = self.q;
+        let (k, sy) = (self.k, self.sy);
+        let sm_tr = self.trial.sm;
+        if sm_tr == 0.0 {
+            return 0.0;
+        }
+        let sign = sm_tr.signum();
+        // |Δε_v| ∈ (0, |σ_m,tr|/K); growth beyond the cap is not admissible
+        let mut lo = 0.0_f64;
+        let mut hi = (sm_tr / k).abs();
+        if sign > 0.0 {
+            hi = hi.min(self.dev_cap);
+        } else {
+            // compaction: keep f ≥ 0
+            let floor = volumetric_of_porosity(self.update, self.trial.f, self.nucleated, 0.0);
+            hi = hi.min(-floor);
+        }
+        let c = mu * sy * q1 * q2 / (2.0 * self.g);
+        let psi = |a: f64| -> f64 {
+            let dev = sign * a;
+            let (f, _) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+            let (fs, _) = self.coalescence.effective(f.max(0.0));
+            let x = (1.5 * q2 * (sm_tr - k * dev) / sy).abs();
+            if fs <= 0.0 || x == 0.0 {
+                return f64::INFINITY;
+            }
+            let ln_sinh = x + (-(-2.0 * x).exp()).ln_1p() - std::f64::consts::LN_2;
+            a.ln() - (c * fs).ln() - ln_sinh
+        };
+        if psi(hi) <= 0.0 {
+            return sign * hi;
+        }
+        let mut a = 0.5 * hi;
+        for _ in 0..200 {
+            let v = psi(a);
+            if v > 0.0 {
+                hi = a;
+            } else {
+                lo = a;
+            }
+            if hi - lo <= 1e-15 * hi {
+                break;
+            }
+            // bisection in log space while the bracket spans decades, plain bisection after
+            a = if lo > 0.0 && hi / lo > 4.0 {
+                (lo * hi).sqrt()
+            } else if lo == 0.0 {
+                hi * 1e-3
+            } else {
+                0.5 * (lo + hi)
+            };
+            if a <= lo || a >= hi {
+                break;
+            }
+        }
+        sign * 0.5 * (lo + hi)
+    }
+}
+
+/// Robust start for the reduced system: bisection on the plastic multiplier.
+///
+/// For fixed σ_y, normality gives, with μ = 6G Δλ/σ_y²,
+///
+/// ```text
+/// q = q_tr/(1 + μ),   Δε_q = μ q_tr/(3G(1 + μ)),   Δε_v = μ (σ_y q1 q2/(2G)) f*(Δε_v) sinh(x(Δε_v))
+/// ```
+///
+/// and Φ(μ) falls from Φ_trial > 0 at μ = 0 to Φ(origin) < 0 as μ → ∞, so the root is
+/// bracketed. Returns `None` when no root exists below the f* cap (the point fails).
+fn bracket_reduced<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<(f64, f64)> {
+    let phi = |mu: f64| -> (f64, f64, f64) {
+        let dev = sys.normal_volumetric(mu);
+        let deq = if sys.pinned {
+            0.0
+        } else {
+            mu * sys.trial.q / (3.0 * sys.g * (1.0 + mu))
+        };
+        (sys.eval(dev, deq).r[1], dev, deq)
+    };
+    let (mut lo, mut hi) = (1e-16_f64, 1.0_f64);
+    while phi(hi).0 > 0.0 {
+        lo = hi;
+        hi *= 10.0;
+        if hi > 1e40 {
+            return None;
+        }
+    }
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if phi(mid).0 > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi / lo - 1.0 < 1e-10 {
+            break;
+        }
+    }
+    let (_, dev, deq) = phi(hi);
+    Some((dev, deq))
+}
+
+/// A stalled iteration whose f* is within this fraction of the cap is a failure, not an error.
+const FAILED_FS_FRACTION: f64 = 1.0 - 1e-9;
+
+fn solve_full<H, C, N>(
+    model: &Gtn<H, C, N>,
+    trial: &Trial,
+    want_sensitivity: bool,
+) -> Result<Return, MaterialError>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    let p = &model.params;
+    let (k, g) = (model.bulk, model.shear);
+    let (q1, q2, q3) = (p.q1, p.q2, p.q3);
+    let update = p.porosity_update;
+    let pinned = trial.q == 0.0;
+    let deq_max = trial.q / (3.0 * g);
+    let h = model.hardening.modulus();
+    let em_max = if h < 0.0 {
+        (MIN_FLOW_STRESS_FRACTION - 1.0) * p.yield_stress / h
+    } else {
+        f64::INFINITY
+    };
+    let f_nucl_n = model.nucleation.primitive(trial.em);
+    // Δε_v is bounded below only to keep e^{−Δε_v} finite; R4 and f ≥ 0 bind long before.
+    let dev_min = -50.0;
+
+    struct Eval {
+        r: Vector4<f64>,
+        m: [f64; 4],
+        j: Matrix4<f64>,
+        b: Matrix4x2<f64>,
+        fs: f64,
+        kappa: f64,
+        sy: f64,
+    }
+    let eval = |y: &Vector4<f64>| -> Eval {
+        let (dev, deq, em, f) = (y[0], y[1], y[2], y[3]);
+        let sy = model.hardening.flow_stress(p.yield_stress, em);
+        let (fs, kappa) = model.coalescence.effective(f);
+        let sm = trial.sm - k * dev;
+        let q = (trial.q - 3.0 * g * deq).max(0.0);
+        let yr = yield_residuals(q1, q2, q3, dev, deq, sm, q, sy, fs);
+        let dem = em - trial.em;
+        let work = sm * dev + q * deq;
+        let r3 = (1.0 - f) * dem - work / sy;
+        // ε_M − ε_M,n is rounded relative to ε_M itself: include it in the magnitude
+        let m3 = (1.0 - f) * (em.abs() + trial.em.abs()) + work.abs() / sy;
+        let a = model.nucleation.rate(em);
+        let (r4, m4, j4) = match update {
+            PorosityUpdate::Exponential => {
+                let growth = (1.0 - trial.f) * (-dev).exp_m1();
+                let nucl = model.nucleation.primitive(em) - f_nucl_n;
+                (
+                    f - trial.f + growth - nucl,
+                    f.abs() + trial.f + growth.abs() + nucl.abs(),
+                    [-(1.0 - trial.f) * (-dev).exp(), 0.0, -a, 1.0],
+                )
+            }
+            PorosityUpdate::BackwardEuler => {
+                let growth = (1.0 - f) * dev;
+                let nucl = a * dem;
+                (
+                    f - trial.f - growth - nucl,
+                    f.abs() + trial.f + growth.abs() + nucl.abs(),
+                    [
+                        -(1.0 - f),
+                        0.0,
+                        -(a + model.nucleation.rate_derivative(em) * dem),
+                        1.0 + dev,
+                    ],
+                )
+            }
+        };
+        let hp = h; // σ_y'
+        let (r1, m1, row1, b1) = if pinned {
+            (deq, deq.abs(), [0.0, 1.0, 0.0, 0.0], [0.0, 0.0])
+        } else {
+            (
+                yr.r1,
+                yr.m1,
+                [
+                    2.0 * yr.p - k * yr.d1[0],
+                    -1.5 * q2 * yr.s_hat - 3.0 * g * yr.d1[1],
+                    yr.d1[2] * hp,
+                    yr.d1[3] * kappa,
+                ],
+                [yr.d1[0], yr.d1[1]],
+            )
+        };
+        #[rustfmt::skip]
+        let j = Matrix4::new(
+            row1[0], row1[1], row1[2], row1[3],
+            -k * yr.d2[0], -3.0 * g * yr.d2[1], yr.d2[2] * hp, yr.d2[3] * kappa,
+            -(sm - k * dev) / sy, -(q - 3.0 * g * deq) / sy, (1.0 - f) + work * hp / (sy * sy), -dem,
+            j4[0], j4[1], j4[2], j4[3],
+        );
+        #[rustfmt::skip]
+        let b = Matrix4x2::new(
+            b1[0], b1[1],
+            yr.d2[0], yr.d2[1],
+            -dev / sy, -deq / sy,
+            0.0, 0.0,
+        );
+        Eval {
+            r: Vector4::new(r1, yr.r2, r3, r4),
+            m: [m1, 1.0, m3, m4],
+            j,
+            b,
+            fs,
+            kappa,
+            sy,
+        }
+    };
+    let converged = |e: &Eval, tol: f64| -> bool { (0..4).all(|i| e.r[i].abs() <= tol * e.m[i]) };
+
+    // Predictor: the reduced 2×2 return at σ_y(ε_M,n) without nucleation, which is robust for
+    // any trial state; the full Newton then only corrects for hardening and nucleation.
+    let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
+    let mut y = Vector4::new(0.0, 0.0, trial.em, trial.f);
+    if let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy_n, 0.0, false) {
+        let em = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy_n)).min(em_max);
+        let f = (pr.f + model.nucleation.primitive(em) - f_nucl_n).clamp(0.0, model.cap_porosity);
+        y = Vector4::new(pr.dev, pr.deq, em, f);
+    }
+    let mut e = eval(&y);
+    let mut iterations = 0;
+    let mut ok = converged(&e, TOLERANCE);
+    while !ok && iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let Some(step) = e.j.lu().solve(&(-e.r)) else {
+            break;
+        };
+        let r_old = e.r.norm();
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..40 {
+            let mut yn = y + alpha * step;
+            yn[0] = yn[0].max(dev_min);
+            yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
+            yn[2] = yn[2].clamp(trial.em, em_max);
+            if yn[3] < POROSITY_FLOOR_FRACTION * y[3] {
+                yn[3] = POROSITY_FLOOR_FRACTION * y[3];
+            }
+            yn[3] = yn[3].min(model.cap_porosity);
+            let en = eval(&yn);
+            if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
+                y = yn;
+                e = en;
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+        ok = converged(&e, TOLERANCE);
+    }
+    if !ok && !converged(&e, STALL_TOLERANCE) {
+        let at_cap = e.fs >= FAILED_FS_FRACTION * model.cap_effective;
+        let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
+        if at_cap || at_softening_bound {
+            return Ok(Return::Failed { em: y[2] });
+        }
+        return Err(MaterialError::NotConverged {
+            solver: "gtn return map (4x4)",
+            iterations,
+            residual: e.r.amax(),
+        });
+    }
+    let sensitivity = if want_sensitivity {
+        let s = e.j.lu().solve(&(-e.b)).ok_or(MaterialError::NonFinite(
+            "gtn consistent tangent (singular 4x4 Jacobian)",
+        ))?;
+        Some([[s[(0, 0)], s[(0, 1)]], [s[(1, 0)], s[(1, 1)]]])
+    } else {
+        None
+    };
+    Ok(Return::Plastic(Plastic {
+        dev: y[0],
+        deq: y[1],
+        em: y[2],
+        f: y[3],
+        sm: trial.sm - k * y[0],
+        q: (trial.q - 3.0 * g * y[1]).max(0.0),
+        sy: e.sy,
+        fs: e.fs,
+        kappa: e.kappa,
+        sensitivity,
+    }))
+}
+
+/// Von Mises radial return, the exact f ≡ 0 branch (theory B.7).
+///
+/// ```text
+/// Δε_q = (q_tr − σ_y(ε_M,n))/(3G + H),  Δε_v = 0,  Δε_M = Δε_q,
+/// dΔε_q/dq_tr = 1/(3G + H),  dΔε_q/dσ_m,tr = 0
+/// ```
+fn radial_return<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial) -> Result<Return, MaterialError>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    let p = &model.params;
+    let h = model.hardening.modulus();
+    let stiffness = 3.0 * model.shear + h;
+    if stiffness <= 0.0 {
+        // H ≤ −3G: the local problem has no unique solution (snap-back of the matrix)
+        return Ok(Return::Failed { em: trial.em });
+    }
+    let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
+    let deq = (trial.q - sy_n) / stiffness;
+    let em = trial.em + deq;
+    let sy = model.hardening.flow_stress(p.yield_stress, em);
+    if sy < MIN_FLOW_STRESS_FRACTION * p.yield_stress {
+        return Ok(Return::Failed { em });
+    }
+    let (fs, kappa) = model.coalescence.effective(0.0);
+    Ok(Return::Plastic(Plastic {
+        dev: 0.0,
+        deq,
+        em,
+        f: 0.0,
+        sm: trial.sm,
+        q: sy,
+        sy,
+        fs,
+        kappa,
+        sensitivity: Some([[0.0, 0.0], [0.0, 1.0 / stiffness]]),
+    }))
+}

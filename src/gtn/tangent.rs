@@ -1,0 +1,97 @@
+//! Consistent (algorithmic, theory A.6) and continuum (rate, theory A.7) tangents of the GTN
+//! return map.
+
+use super::porosity::NucleationLaw;
+use super::return_map::Plastic;
+use super::yield_function::YieldTerms;
+use crate::error::MaterialError;
+use crate::tensor::{self, Mandel, Mandel4};
+
+/// Consistent tangent dσ_{n+1}/dε_{n+1} of a plastic step (theory A.6).
+///
+/// ```text
+/// D = C − 6G² r P_dev + 4G² r N⊗N − K I⊗(a_v K I + b_v 2G N) − 2G N⊗(a_q K I + b_q 2G N)
+/// (a, b) = d(Δε_v, Δε_q)/d(σ_m,tr, q_tr) = −J⁻¹ [R_,σm_tr, R_,q_tr]
+/// r = Δε_q/q_tr   (q_tr > 0),   r = 2Δε_v/(σ_y² Φ_m + 6G Δε_v)   (q_tr = 0, the limit)
+/// ```
+/// `n` is N = (3/2) s_tr/q_tr, or zero when q_tr = 0.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn consistent_tangent(
+    stiffness: &Mandel4,
+    bulk: f64,
+    shear: f64,
+    q1: f64,
+    q2: f64,
+    n: &Mandel,
+    q_tr: f64,
+    pl: &Plastic,
+) -> Result<Mandel4, MaterialError> {
+    let [[a_v, b_v], [a_q, b_q]] = pl
+        .sensitivity
+        .ok_or(MaterialError::NonFinite("gtn tangent without sensitivities"))?;
+    let (k, g) = (bulk, shear);
+    let r = if q_tr > 0.0 {
+        pl.deq / q_tr
+    } else {
+        let x = 1.5 * q2 * pl.sm / pl.sy;
+        let sy2_phi_m = 3.0 * q1 * q2 * pl.fs * x.sinh() * pl.sy;
+        2.0 * pl.dev / (sy2_phi_m + 6.0 * g * pl.dev)
+    };
+    let i = tensor::identity();
+    let dv = a_v * k * i + b_v * 2.0 * g * n;
+    let dq = a_q * k * i + b_q * 2.0 * g * n;
+    let d = stiffness - 6.0 * g * g * r * tensor::deviatoric_projector()
+        + 4.0 * g * g * r * n * n.transpose()
+        - k * i * dv.transpose()
+        - 2.0 * g * n * dq.transpose();
+    if d.iter().all(|v| v.is_finite()) {
+        Ok(d)
+    } else {
+        Err(MaterialError::NonFinite("gtn consistent tangent"))
+    }
+}
+
+/// Continuum (rate) tangent at the end of a plastic step (theory A.7).
+///
+/// ```text
+/// Q = Φ_q N + (Φ_m/3) I,   C:Q = 2G Φ_q N + K Φ_m I,   Q:C:Q = 3G Φ_q² + K Φ_m²
+/// H_p = −[ Φ_σy σ_y' (qΦ_q + σ_mΦ_m)/((1−f)σ_y)
+///          + Φ_f* κ ((1−f)Φ_m + A (qΦ_q + σ_mΦ_m)/((1−f)σ_y)) ]
+/// D_ep = C − (C:Q)⊗(Q:C)/(Q:C:Q + H_p)
+/// ```
+/// All Φ derivatives are divided by S (D_ep is invariant under Q → Q/S, H_p → H_p/S²).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn continuum_tangent<N: NucleationLaw>(
+    stiffness: &Mandel4,
+    bulk: f64,
+    shear: f64,
+    q: [f64; 3],
+    hardening_modulus: f64,
+    nucleation: &N,
+    n: &Mandel,
+    pl: &Plastic,
+) -> Result<Mandel4, MaterialError> {
+    let [q1, q2, q3] = q;
+    let (k, g) = (bulk, shear);
+    let t = YieldTerms::new(q1, q2, q3, pl.sm, pl.q, pl.sy, pl.fs);
+    let dl = t.d_ln_s(q2, pl.sy);
+    let phi_q = dl[1];
+    let phi_m = dl[0];
+    let phi_sy = dl[2];
+    let phi_fs = t.c_f - 2.0 * q3 * pl.fs * t.inv_s;
+    let work = pl.q * phi_q + pl.sm * phi_m;
+    let em_rate = work / ((1.0 - pl.f) * pl.sy);
+    let f_rate = (1.0 - pl.f) * phi_m + nucleation.rate(pl.em) * em_rate;
+    let hp = -(phi_sy * hardening_modulus * em_rate + phi_fs * pl.kappa * f_rate);
+    let i = tensor::identity();
+    let cq = 2.0 * g * phi_q * n + k * phi_m * i;
+    let qcq = 3.0 * g * phi_q * phi_q + k * phi_m * phi_m;
+    let d = stiffness - cq * cq.transpose() / (qcq + hp);
+    if d.iter().all(|v| v.is_finite()) {
+        Ok(d)
+    } else {
+        Err(MaterialError::NonFinite(
+            "gtn continuum tangent (Q:C:Q + H_p = 0)",
+        ))
+    }
+}

@@ -1,0 +1,205 @@
+//! The GTN yield function in an overflow-free logarithmic form, with its derivatives
+//! (theory A.2).
+//!
+//! Φ itself overflows: at σ_m = 100 GPa on a σ_y = 207 MPa matrix, x = 3 q2 σ_m/(2 σ_y) ≈ 725
+//! and cosh x > f64::MAX. The return map therefore works with
+//!
+//! ```text
+//! S   = (q/σ_y)² + 2 q1 f* cosh x          (> 0, evaluated through ln S by log-sum-exp)
+//! R_Φ = ln S − ln(1 + q3 f*²)              (zero exactly where Φ = 0, ≈ |x| far outside)
+//! ```
+//!
+//! and with ratios to S (â = (q/σ_y)²/S, ĉ = 2q1f* cosh x/S, ŝ = 2q1f* sinh x/S ∈ [−1, 1]),
+//! which stay bounded for any input. Φ = (1 + q3 f*²) expm1(R_Φ).
+
+/// Largest exponent passed to `exp` (e^700 ≈ 1e304 is still finite).
+const MAX_EXPONENT: f64 = 700.0;
+
+/// The GTN yield terms at (σ_m, q, σ_y, f*) in ratio-to-S form, with their partial
+/// derivatives (theory A.2, scaled as described in the module documentation).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct YieldTerms {
+    /// x = 3 q2 σ_m/(2 σ_y).
+    pub x: f64,
+    /// ln S.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub ln_s: f64,
+    /// 1/S.
+    pub inv_s: f64,
+    /// â = (q/σ_y)²/S.
+    pub a_hat: f64,
+    /// ŝ = 2 q1 f* sinh x / S.
+    pub s_hat: f64,
+    /// ĉ = 2 q1 f* cosh x / S.
+    pub c_hat: f64,
+    /// ĉ_f = 2 q1 cosh x / S = ∂ln S/∂f* (bounded by e^700).
+    pub c_f: f64,
+    /// p = (q/σ_y)/S.
+    pub p: f64,
+    /// The R_Φ residual ln S − ln(1 + q3 f*²).
+    pub r_phi: f64,
+}
+
+impl YieldTerms {
+    /// Evaluates the terms. `fs` is f* ≥ 0, `sy` > 0, `q` ≥ 0.
+    #[inline]
+    pub fn new(q1: f64, q2: f64, q3: f64, sm: f64, q: f64, sy: f64, fs: f64) -> Self {
+        let x = 1.5 * q2 * sm / sy;
+        let ax = x.abs();
+        let u = q / sy;
+        // ln cosh|x| = |x| + ln(1 + e^{−2|x|}) − ln 2, exact and overflow-free
+        let ln_cosh = ax + (-2.0 * ax).exp().ln_1p() - std::f64::consts::LN_2;
+        let ln_a = if u > 0.0 { 2.0 * u.ln() } else { f64::NEG_INFINITY };
+        let ln_c = if fs > 0.0 {
+            (2.0 * q1 * fs).ln() + ln_cosh
+        } else {
+            f64::NEG_INFINITY
+        };
+        let hi = ln_a.max(ln_c);
+        let ln_s = if hi == f64::NEG_INFINITY {
+            // q = 0 and f* = 0: the von Mises origin; floor keeps R_Φ finite and negative
+            -MAX_EXPONENT
+        } else {
+            (hi + ((ln_a - hi).exp() + (ln_c - hi).exp()).ln()).max(-MAX_EXPONENT)
+        };
+        let inv_s = (-ln_s).min(MAX_EXPONENT).exp();
+        let a_hat = (ln_a - ln_s).exp();
+        let c_hat = (ln_c - ln_s).exp();
+        let s_hat = c_hat * x.tanh();
+        let c_f = ((2.0 * q1).ln() + ln_cosh - ln_s).min(MAX_EXPONENT).exp();
+        let p = u * inv_s;
+        let r_phi = ln_s - (q3 * fs * fs).ln_1p();
+        Self {
+            x,
+            ln_s,
+            inv_s,
+            a_hat,
+            s_hat,
+            c_hat,
+            c_f,
+            p,
+            r_phi,
+        }
+    }
+
+    /// Φ = (1 + q3 f*²) expm1(R_Φ), the plain yield function of theory A.2 (may be +∞ far outside).
+    pub fn phi(&self, q3: f64, fs: f64) -> f64 {
+        (1.0 + q3 * fs * fs) * self.r_phi.exp_m1()
+    }
+
+    /// ∂ln S/∂(σ_m, q, σ_y, f*).
+    ///
+    /// ```text
+    /// ∂lnS/∂σ_m = (3q2/(2σ_y)) ŝ,  ∂lnS/∂q = 2p/σ_y,  ∂lnS/∂σ_y = −(2â + x ŝ)/σ_y,  ∂lnS/∂f* = ĉ_f
+    /// ```
+    #[inline]
+    pub fn d_ln_s(&self, q2: f64, sy: f64) -> [f64; 4] {
+        [
+            1.5 * q2 / sy * self.s_hat,
+            2.0 * self.p / sy,
+            -(2.0 * self.a_hat + self.x * self.s_hat) / sy,
+            self.c_f,
+        ]
+    }
+
+    /// ∂ŝ/∂(σ_m, q, σ_y, f*), given `dl` = ∂ln S.
+    ///
+    /// ```text
+    /// ∂ŝ/∂σ_m = (3q2/(2σ_y))(ĉ − ŝ²),  ∂ŝ/∂q = −ŝ ∂lnS/∂q,
+    /// ∂ŝ/∂σ_y = −ĉ x/σ_y − ŝ ∂lnS/∂σ_y,  ∂ŝ/∂f* = ĉ_f (tanh x − ŝ)
+    /// ```
+    #[inline]
+    pub fn d_s_hat(&self, q2: f64, sy: f64, dl: &[f64; 4]) -> [f64; 4] {
+        [
+            1.5 * q2 / sy * (self.c_hat - self.s_hat * self.s_hat),
+            -self.s_hat * dl[1],
+            -self.c_hat * self.x / sy - self.s_hat * dl[2],
+            self.c_f * (self.x.tanh() - self.s_hat),
+        ]
+    }
+
+    /// ∂p/∂(σ_m, q, σ_y, f*), given `dl` = ∂ln S.
+    ///
+    /// ```text
+    /// ∂p/∂σ_m = −p ∂lnS/∂σ_m,  ∂p/∂q = (1/S − 2p²)/σ_y,  ∂p/∂σ_y = −p/σ_y − p ∂lnS/∂σ_y,  ∂p/∂f* = −p ĉ_f
+    /// ```
+    #[inline]
+    pub fn d_p(&self, sy: f64, dl: &[f64; 4]) -> [f64; 4] {
+        [
+            -self.p * dl[0],
+            (self.inv_s - 2.0 * self.p * self.p) / sy,
+            -self.p / sy - self.p * dl[2],
+            -self.p * dl[3],
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plain_phi(q: [f64; 3], sm: f64, qv: f64, sy: f64, fs: f64) -> f64 {
+        (qv / sy).powi(2) + 2.0 * q[0] * fs * (1.5 * q[1] * sm / sy).cosh() - 1.0 - q[2] * fs * fs
+    }
+
+    #[test]
+    fn yield_terms_work() {
+        let q = [1.5, 1.0, 2.25];
+        let sy = 2.07e8;
+        for &(sm, qv, fs) in &[
+            (1.0e8, 1.5e8, 0.01),
+            (-3.0e8, 0.5e8, 0.2),
+            (4.0e8, 0.0, 0.05),
+            (0.0, 2.1e8, 0.0),
+        ] {
+            let t = YieldTerms::new(q[0], q[1], q[2], sm, qv, sy, fs);
+            let phi = plain_phi(q, sm, qv, sy, fs);
+            assert!((t.phi(q[2], fs) - phi).abs() < 1e-14 * (1.0 + phi.abs()));
+            // partial derivatives of ln S against central differences
+            let dl = t.d_ln_s(q[1], sy);
+            let ds = t.d_s_hat(q[1], sy, &dl);
+            let dp = t.d_p(sy, &dl);
+            let base = [sm, qv, sy, fs];
+            let steps = [1e-6 * sy, 1e-6 * sy, 1e-6 * sy, 1e-7];
+            for k in 0..4 {
+                if k == 3 && fs == 0.0 {
+                    continue;
+                }
+                let mut hi = base;
+                let mut lo = base;
+                hi[k] += steps[k];
+                lo[k] -= steps[k];
+                let th = YieldTerms::new(q[0], q[1], q[2], hi[0], hi[1], hi[2], hi[3]);
+                let tl = YieldTerms::new(q[0], q[1], q[2], lo[0], lo[1], lo[2], lo[3]);
+                let fd = |a: f64, b: f64| (a - b) / (2.0 * steps[k]);
+                let scale = [1.0 / sy, 1.0 / sy, 1.0 / sy, 1.0][k];
+                let tol = 1e-7 * scale.max(dl[k].abs());
+                assert!((fd(th.ln_s, tl.ln_s) - dl[k]).abs() < tol, "lnS k={k}");
+                assert!((fd(th.s_hat, tl.s_hat) - ds[k]).abs() < 1e-7 * scale.max(ds[k].abs()));
+                if qv > 0.0 {
+                    assert!(
+                        (fd(th.p, tl.p) - dp[k]).abs() < 1e-6 * (scale * t.p).max(dp[k].abs()),
+                        "p k={k}: {} vs {}",
+                        fd(th.p, tl.p),
+                        dp[k]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn yield_terms_handle_errors() {
+        // 100 GPa mean stress on a 207 MPa matrix: plain cosh overflows, the log form does not
+        let (sy, sm) = (2.07e8, 1.0e11);
+        assert!((1.5 * sm / sy as f64).cosh().is_infinite());
+        let t = YieldTerms::new(1.5, 1.0, 2.25, sm, 1e9, sy, 0.01);
+        assert!(t.r_phi.is_finite() && t.r_phi > 700.0);
+        assert!(t.s_hat.is_finite() && t.c_f.is_finite() && t.p.is_finite());
+        assert_eq!(t.phi(2.25, 0.01), f64::INFINITY);
+        let t = YieldTerms::new(1.5, 1.0, 2.25, -sm, 0.0, sy, 0.0);
+        assert!(t.r_phi.is_finite() && t.r_phi < 0.0);
+        assert!(t.c_f.is_finite());
+        assert_eq!(t.s_hat, 0.0);
+    }
+}
