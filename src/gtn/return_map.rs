@@ -121,7 +121,9 @@ fn yield_residuals(
     let ds = t.d_s_hat(q2, sy, &dl);
     let dp = t.d_p(sy, &dl);
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
-    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs();
+    // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
+    // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
+    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
     let mut d1 = [0.0; 4];
     for k in 0..4 {
         d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];

@@ -162,7 +162,8 @@ mod tests {
             let base = [sm, qv, sy, fs];
             let steps = [1e-6 * sy, 1e-6 * sy, 1e-6 * sy, 1e-7];
             for k in 0..4 {
-                if k == 3 && fs == 0.0 {
+                // q ≥ 0 and f* ≥ 0 are the domain: no central difference across 0
+                if (k == 3 && fs == 0.0) || (k == 1 && qv == 0.0) {
                     continue;
                 }
                 let mut hi = base;
