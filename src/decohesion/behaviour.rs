@@ -1,0 +1,533 @@
+//! The composite behaviour: the bulk model until onset, then an elastic bulk carrying a crack
+//! (theory D.1, D.4 and the "Decisions").
+//!
+//! ```text
+//! before onset:  σ from the bulk behaviour B (e.g. GTN);  onset criterion checked at the end of each step
+//! at onset:      the step is split at the onset fraction α (margin(α) = 0), the crack gets n, m and
+//!                strengths, the snap-back limit is checked, and (1 − α)Δε goes to the crack
+//! after onset:   bulk elastic (frozen internal variables) + crack_update
+//! ```
+
+use super::crack::{crack_update, Crack};
+use super::parameters::{
+    snap_back_check, snap_back_check_associated, DecohesionParameters, JumpDirection,
+};
+use super::return_map::CohesiveLaw;
+use super::traction::{decompose, effective_traction, effective_traction_gradient};
+use crate::elasticity::IsotropicElasticity;
+use crate::error::{MaterialError, ParameterError};
+use crate::material::{Behaviour, TangentRequest, Update};
+use crate::tensor::{Mandel, Mandel4};
+use nalgebra::Vector3;
+
+/// Outcome of an onset check at the end of a bulk step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnsetCheck {
+    /// Onset margin: positive before onset, `≤ 0` once the crack must start.
+    pub margin: f64,
+    /// The reported indicator (τ_e on the prescribed normal, or `det_a_ratio`).
+    pub indicator: f64,
+    /// Effective traction to report before onset (0 when the criterion has none).
+    pub effective_traction: f64,
+    /// Crack normal n if the crack starts now.
+    pub normal: Vector3<f64>,
+    /// Jump direction m if the crack starts now.
+    pub mode: Vector3<f64>,
+}
+
+/// Decides at the end of a bulk step whether (and with which n, m and strengths) a crack starts.
+///
+/// Implementations are small value types, so `Decohering<B, O>` is monomorphised per criterion.
+pub trait OnsetCriterion: Clone + Send + Sync + std::fmt::Debug {
+    /// Name as written in case files (`trigger = "..."`).
+    fn name(&self) -> &'static str;
+
+    /// Bulk tangents the check needs.
+    fn tangent_request(&self) -> TangentRequest;
+
+    /// Evaluates the criterion for the end-of-step stress and bulk tangents.
+    fn check(
+        &self,
+        elasticity: &IsotropicElasticity,
+        parameters: &DecohesionParameters,
+        stress: &Mandel,
+        consistent_tangent: Option<&Mandel4>,
+        continuum_tangent: Option<&Mandel4>,
+    ) -> Result<OnsetCheck, MaterialError>;
+
+    /// Strengths `(τ_n0, τ_t0)` of the crack that starts at `stress` on `normal`.
+    /// Default: the input strengths.
+    fn strengths(
+        &self,
+        parameters: &DecohesionParameters,
+        _stress: &Mandel,
+        _normal: &Vector3<f64>,
+    ) -> (f64, f64) {
+        (parameters.normal_strength, parameters.shear_strength)
+    }
+}
+
+/// Onset on a given plane when the effective traction with the input strengths reaches 1
+/// (`trigger = "prescribed"`, used with `model = "elastic"`).
+///
+/// ```text
+/// margin = 1 − τ_e(σ·n; τ_n0, τ_t0),   m = ∂τ_e/∂τ / |∂τ_e/∂τ|  at onset (frozen for option F)
+/// ```
+/// Source: theory D.2, D.5 (decohesion starting at τ_n0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrescribedOnset {
+    /// Crack normal (normalised when used).
+    pub normal: Vector3<f64>,
+}
+
+impl OnsetCriterion for PrescribedOnset {
+    fn name(&self) -> &'static str {
+        "prescribed"
+    }
+
+    fn tangent_request(&self) -> TangentRequest {
+        TangentRequest::NONE
+    }
+
+    fn check(
+        &self,
+        _elasticity: &IsotropicElasticity,
+        parameters: &DecohesionParameters,
+        stress: &Mandel,
+        _consistent: Option<&Mandel4>,
+        _continuum: Option<&Mandel4>,
+    ) -> Result<OnsetCheck, MaterialError> {
+        let norm = self.normal.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(MaterialError::NonFinite("prescribed crack normal"));
+        }
+        let n = self.normal / norm;
+        let t = decompose(stress, &n);
+        let (tn0, tt0) = (parameters.normal_strength, parameters.shear_strength);
+        let te = effective_traction(&t, tn0, tt0);
+        let v = effective_traction_gradient(&t, &n, tn0, tt0);
+        let mode = if v.norm() > 0.0 { v.normalize() } else { n };
+        Ok(OnsetCheck {
+            margin: 1.0 - te,
+            indicator: te,
+            effective_traction: te,
+            normal: n,
+            mode,
+        })
+    }
+}
+
+/// The bulk behaviour until onset, then an elastic bulk with a crack (theory D).
+#[derive(Debug, Clone)]
+pub struct Decohering<B: Behaviour, O: OnsetCriterion> {
+    /// The bulk behaviour before onset.
+    pub bulk: B,
+    /// Decohesion input.
+    pub parameters: DecohesionParameters,
+    /// Onset criterion.
+    pub onset: O,
+}
+
+/// State of a [`Decohering`] point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecoheringState<S> {
+    /// Bulk state (frozen after onset: porosity and matrix plastic strain keep their onset values).
+    pub bulk: S,
+    /// The crack, once started.
+    pub crack: Option<Crack>,
+    /// Current stress.
+    pub stress: Mandel,
+    /// Onset margin at the end of the last bulk step (positive before onset).
+    pub onset_margin: f64,
+    /// Onset indicator at the end of the last bulk step (τ_e on the prescribed normal, or det ratio).
+    pub onset_indicator: f64,
+    /// Effective traction τ_e at the end of the last step (crack strengths after onset).
+    pub effective_traction: f64,
+}
+
+impl<S> DecoheringState<S> {
+    /// Opening `[u]·n` (m), 0 before onset.
+    pub fn opening(&self) -> f64 {
+        self.crack.as_ref().map_or(0.0, Crack::opening)
+    }
+
+    /// Sliding `|[u] − ([u]·n) n|` (m), 0 before onset.
+    pub fn sliding(&self) -> f64 {
+        self.crack.as_ref().map_or(0.0, Crack::sliding)
+    }
+
+    /// Effective traction `τ_e` (theory D.2): with the crack's strengths after onset; before
+    /// onset the prescribed trigger's value on its normal, 0 for other triggers.
+    pub fn effective_traction(&self) -> f64 {
+        self.effective_traction
+    }
+}
+
+impl<B: Behaviour, O: OnsetCriterion> Decohering<B, O> {
+    /// Builds the behaviour after validating the decohesion parameters.
+    pub fn new(
+        bulk: B,
+        parameters: DecohesionParameters,
+        onset: O,
+    ) -> Result<Self, ParameterError> {
+        parameters.validate()?;
+        Ok(Self {
+            bulk,
+            parameters,
+            onset,
+        })
+    }
+
+    fn bulk_request(&self, request: TangentRequest) -> TangentRequest {
+        let o = self.onset.tangent_request();
+        TangentRequest {
+            consistent: request.consistent || o.consistent,
+            continuum: request.continuum || o.continuum,
+        }
+    }
+
+    /// The cohesive law of a crack starting at `stress` on `normal` (theory D.3, D.4).
+    ///
+    /// ```text
+    /// (τ_n0, τ_t0) from the onset criterion,   S_m = τ_n0/(2 G_I),   b = (τ_t0/τ_n0)(G_I/G_II)
+    /// ```
+    pub fn cohesive_law(&self, stress: &Mandel, normal: &Vector3<f64>) -> CohesiveLaw {
+        let (tn0, tt0) = self.onset.strengths(&self.parameters, stress, normal);
+        let p = &self.parameters;
+        CohesiveLaw {
+            normal_strength: tn0,
+            shear_strength: tt0,
+            softening_slope: tn0 / (2.0 * p.opening_energy),
+            mixity: (tt0 / tn0) * (p.opening_energy / p.shear_energy),
+        }
+    }
+
+    /// Starts the crack at `stress` (snap-back checked first, theory D.4).
+    pub fn start_crack(&self, stress: &Mandel, check: &OnsetCheck) -> Result<Crack, MaterialError> {
+        let law = self.cohesive_law(stress, &check.normal);
+        if !(law.normal_strength.is_finite()
+            && law.normal_strength > 0.0
+            && law.shear_strength.is_finite()
+            && law.shear_strength > 0.0)
+        {
+            return Err(MaterialError::NonFinite("crack strengths at onset"));
+        }
+        let crack = Crack::new(
+            &check.normal,
+            &check.mode,
+            self.parameters.jump_direction,
+            law,
+        )?;
+        let elasticity = self.bulk.elasticity();
+        match self.parameters.jump_direction {
+            JumpDirection::FixedMode => snap_back_check(
+                elasticity,
+                law.normal_strength,
+                law.shear_strength,
+                law.softening_slope,
+                law.mixity,
+                self.parameters.effective_length,
+                &crack.mode,
+                &crack.normal,
+            )?,
+            JumpDirection::Associated => snap_back_check_associated(
+                elasticity,
+                law.normal_strength,
+                law.shear_strength,
+                law.softening_slope,
+                law.mixity,
+                self.parameters.effective_length,
+            )?,
+        }
+        Ok(crack)
+    }
+}
+
+/// Iterations allowed to locate the onset fraction within a step.
+const ONSET_ITERATIONS: usize = 80;
+
+impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
+    type State = DecoheringState<B::State>;
+
+    fn elasticity(&self) -> &IsotropicElasticity {
+        self.bulk.elasticity()
+    }
+
+    fn stress_scale(&self) -> f64 {
+        self.bulk.stress_scale()
+    }
+
+    fn initial_state(&self) -> Self::State {
+        let bulk = self.bulk.initial_state();
+        let stress = self.bulk.stress(&bulk);
+        let c = self.bulk.elasticity().stiffness();
+        let check = self
+            .onset
+            .check(
+                self.bulk.elasticity(),
+                &self.parameters,
+                &stress,
+                Some(&c),
+                Some(&c),
+            )
+            .ok();
+        DecoheringState {
+            bulk,
+            crack: None,
+            stress,
+            onset_margin: check.map_or(1.0, |c| c.margin),
+            onset_indicator: check.map_or(0.0, |c| c.indicator),
+            effective_traction: check.map_or(0.0, |c| c.effective_traction),
+        }
+    }
+
+    fn update(
+        &self,
+        state: &Self::State,
+        strain_increment: &Mandel,
+        request: TangentRequest,
+    ) -> Result<Update<Self::State>, MaterialError> {
+        if !strain_increment.iter().all(|v| v.is_finite()) {
+            return Err(MaterialError::NonFinite("strain increment"));
+        }
+        let elasticity = self.bulk.elasticity();
+        let want_tangent = request.consistent || request.continuum;
+        let le = self.parameters.effective_length;
+        if let Some(crack) = &state.crack {
+            let cu = crack_update(
+                elasticity,
+                crack,
+                &state.stress,
+                strain_increment,
+                le,
+                want_tangent,
+            )?;
+            let te = cu.crack.effective_traction(&cu.stress);
+            return Ok(Update {
+                consistent_tangent: if request.consistent { cu.tangent } else { None },
+                continuum_tangent: if request.continuum { cu.tangent } else { None },
+                plastic_dissipation: 0.0,
+                decohesion_dissipation: cu.dissipation,
+                state: DecoheringState {
+                    bulk: state.bulk.clone(),
+                    crack: Some(cu.crack),
+                    stress: cu.stress,
+                    onset_margin: state.onset_margin,
+                    onset_indicator: state.onset_indicator,
+                    effective_traction: te,
+                },
+            });
+        }
+
+        let bulk_request = self.bulk_request(request);
+        let evaluate = |fraction: f64| -> Result<(Update<B::State>, OnsetCheck), MaterialError> {
+            let u = self
+                .bulk
+                .update(&state.bulk, &(fraction * strain_increment), bulk_request)?;
+            let stress = self.bulk.stress(&u.state);
+            let check = self.onset.check(
+                elasticity,
+                &self.parameters,
+                &stress,
+                u.consistent_tangent.as_ref(),
+                u.continuum_tangent.as_ref(),
+            )?;
+            Ok((u, check))
+        };
+        let (full, check) = evaluate(1.0)?;
+        if check.margin > 0.0 {
+            let stress = self.bulk.stress(&full.state);
+            return Ok(Update {
+                consistent_tangent: if request.consistent {
+                    full.consistent_tangent
+                } else {
+                    None
+                },
+                continuum_tangent: if request.continuum {
+                    full.continuum_tangent
+                } else {
+                    None
+                },
+                plastic_dissipation: full.plastic_dissipation,
+                decohesion_dissipation: 0.0,
+                state: DecoheringState {
+                    bulk: full.state,
+                    crack: None,
+                    stress,
+                    onset_margin: check.margin,
+                    onset_indicator: check.indicator,
+                    effective_traction: check.effective_traction,
+                },
+            });
+        }
+
+        // Onset within this step: locate margin(α) = 0 by Illinois regula falsi on [0, 1],
+        // so that the crack starts on the onset surface (no stress jump, theory D.4).
+        let (mut a_lo, mut m_lo) = (0.0, state.onset_margin.max(f64::MIN_POSITIVE));
+        let (mut a_hi, mut m_hi) = (1.0, check.margin);
+        let mut best = (full, check);
+        let mut side = 0i8;
+        for _ in 0..ONSET_ITERATIONS {
+            if m_hi.abs() <= 1e-13 || a_hi - a_lo <= 1e-13 {
+                break;
+            }
+            let mut a = (a_lo * m_hi - a_hi * m_lo) / (m_hi - m_lo);
+            if !(a.is_finite() && a > a_lo && a < a_hi) {
+                a = 0.5 * (a_lo + a_hi);
+            }
+            let (u, c) = evaluate(a)?;
+            if c.margin > 0.0 {
+                a_lo = a;
+                m_lo = c.margin;
+                if side == -1 {
+                    m_hi *= 0.5;
+                }
+                side = -1;
+            } else {
+                a_hi = a;
+                m_hi = c.margin;
+                best = (u, c);
+                if side == 1 {
+                    m_lo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let (onset_update, onset_check) = best;
+        let onset_stress = self.bulk.stress(&onset_update.state);
+        let crack = self.start_crack(&onset_stress, &onset_check)?;
+        let rest = (1.0 - a_hi) * strain_increment;
+        let cu = crack_update(elasticity, &crack, &onset_stress, &rest, le, want_tangent)?;
+        let te = cu.crack.effective_traction(&cu.stress);
+        Ok(Update {
+            consistent_tangent: if request.consistent { cu.tangent } else { None },
+            continuum_tangent: if request.continuum { cu.tangent } else { None },
+            plastic_dissipation: onset_update.plastic_dissipation,
+            decohesion_dissipation: cu.dissipation,
+            state: DecoheringState {
+                bulk: onset_update.state,
+                crack: Some(cu.crack),
+                stress: cu.stress,
+                onset_margin: onset_check.margin,
+                onset_indicator: onset_check.indicator,
+                effective_traction: te,
+            },
+        })
+    }
+
+    fn stress(&self, state: &Self::State) -> Mandel {
+        state.stress
+    }
+
+    fn porosity(&self, state: &Self::State) -> f64 {
+        self.bulk.porosity(&state.bulk)
+    }
+
+    fn matrix_plastic_strain(&self, state: &Self::State) -> f64 {
+        self.bulk.matrix_plastic_strain(&state.bulk)
+    }
+
+    fn failed(&self, state: &Self::State) -> bool {
+        state
+            .crack
+            .as_ref()
+            .map_or(self.bulk.failed(&state.bulk), |c| c.separated)
+    }
+
+    fn stored_energy(&self, state: &Self::State) -> f64 {
+        match state.crack {
+            None => self.bulk.stored_energy(&state.bulk),
+            Some(_) => self.bulk.elasticity().stored_energy(&state.stress),
+        }
+    }
+
+    fn effects(&self) -> Vec<&'static str> {
+        let mut e = self.bulk.effects();
+        e.push("decohesion");
+        e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::elastic::Elastic;
+    use crate::tensor;
+    use approx::assert_relative_eq;
+
+    fn point(le: f64) -> Decohering<Elastic, PrescribedOnset> {
+        Decohering::new(
+            Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap()),
+            DecohesionParameters {
+                normal_strength: 5e8,
+                shear_strength: 5e8,
+                opening_energy: 2.5e4,
+                shear_energy: 2.5e4,
+                effective_length: le,
+                jump_direction: JumpDirection::FixedMode,
+            },
+            PrescribedOnset {
+                normal: Vector3::x(),
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn decohering_works() {
+        let p = point(0.01);
+        let s0 = p.initial_state();
+        assert_eq!(s0.effective_traction(), 0.0);
+        // One step straight past onset: the step is split at τ_n = τ_n0.
+        let e0 = 5e8 / p.elasticity().p_wave();
+        let de = tensor::from_components([1.5 * e0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let u = p.update(&s0, &de, TangentRequest::CONSISTENT).unwrap();
+        let crack = u.state.crack.as_ref().unwrap();
+        assert_eq!(crack.law.normal_strength, 5e8);
+        assert!(u.state.opening() > 0.0 && u.state.sliding() == 0.0);
+        // Closed form of D.5 at e = 1.5 e0 (S_m L_e = 100).
+        let m = p.elasticity().p_wave();
+        let expected = 5e8 * (1.0 - 100.0 * 1.5 * e0) / (1.0 - 100.0 * 5e8 / m);
+        assert_relative_eq!(u.state.stress[0], expected, max_relative = 1e-10);
+        assert_relative_eq!(
+            u.state.effective_traction(),
+            expected / 5e8,
+            max_relative = 1e-10
+        );
+        assert!(u.decohesion_dissipation > 0.0 && u.plastic_dissipation == 0.0);
+        assert_eq!(p.effects(), vec!["decohesion"]);
+    }
+
+    #[test]
+    fn decohering_handles_errors() {
+        // L_e above the mode-I snap-back limit: refused at onset, never integrated.
+        let p = point(0.06);
+        let de = tensor::from_components([3e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let err = p
+            .update(&p.initial_state(), &de, TangentRequest::NONE)
+            .unwrap_err();
+        assert!(matches!(
+            err,
+            MaterialError::SnapBack {
+                limit: "mode I",
+                ..
+            }
+        ));
+        let nan = tensor::from_components([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(p
+            .update(&p.initial_state(), &nan, TangentRequest::NONE)
+            .is_err());
+        let bad = DecohesionParameters {
+            opening_energy: 0.0,
+            ..point(0.01).parameters
+        };
+        assert!(Decohering::new(
+            point(0.01).bulk,
+            bad,
+            PrescribedOnset {
+                normal: Vector3::x()
+            }
+        )
+        .is_err());
+    }
+}

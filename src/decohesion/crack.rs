@@ -1,0 +1,414 @@
+//! The crack inside a material point after onset: unloading, contact, decohesion and full
+//! separation (theory D.1, D.4).
+//!
+//! ```text
+//! σ_{n+1} = σ_n + C : (Δε − sym(Δ[u] ⊗ n)/L_e),   τ = σ·n
+//! ```
+//! Rules (theory "Decisions" and D.4; the contact and unloading rules are voidlab's choices):
+//! * inside the surface (`τ_e < g(ū)`) the inelastic jump is frozen: elastic unloading and
+//!   reloading along the same line, and decohesion resumes at the stress where it stopped;
+//! * contact: the opening never becomes negative. Under compression an open crack closes at
+//!   zero normal traction (no work) until the opening is zero, after which the point carries
+//!   compression with the full elastic stiffness; on reloading the crack reopens at zero
+//!   traction up to its inelastic opening (`closure` is what is left to reopen);
+//! * after full separation (`g = 0`) the jump is free: zero traction in tension and shear,
+//!   frictionless contact (compression transmitted, no shear) once the opening closes.
+
+use super::parameters::JumpDirection;
+use super::return_map::{associated_return, fixed_mode_return, CohesiveLaw};
+use super::traction::Traction;
+use crate::elasticity::IsotropicElasticity;
+use crate::error::MaterialError;
+use crate::tensor::{self, Mandel, Mandel4};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// State of the crack of one material point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crack {
+    /// Unit normal n of the crack plane.
+    pub normal: Vector3<f64>,
+    /// Unit jump direction m of the fixed mode (`m·n ≥ 0`); for the associated option, the
+    /// direction at onset (informative only).
+    pub mode: Vector3<f64>,
+    /// Jump direction rule while decohering.
+    pub direction: JumpDirection,
+    /// Strengths and softening of this crack (set at onset).
+    pub law: CohesiveLaw,
+    /// Displacement jump `[u]` (m); its normal part (the opening) is never negative.
+    pub jump: Vector3<f64>,
+    /// Part of the inelastic opening currently closed by contact (m, ≥ 0).
+    pub closure: f64,
+    /// Effective separation `ū = ∫ ([u̇]_n + b |[u̇]_t|)` (m), monotone.
+    pub separation: f64,
+    /// True once `g(ū) = 0`: the faces are free (or in frictionless contact).
+    pub separated: bool,
+}
+
+/// What the crack did during a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrackRegime {
+    /// Jump frozen: elastic unloading or reloading.
+    Elastic,
+    /// The faces moved at zero normal traction (closing or reopening the inelastic opening).
+    Contact,
+    /// The crack is closed (zero opening) and carries compression.
+    Closed,
+    /// The jump grew on the decohesion surface.
+    Decohering,
+    /// Full separation was reached in this step.
+    Separating,
+    /// Fully separated, open and traction-free.
+    Separated,
+    /// Fully separated and closed: compression only, no shear.
+    SeparatedContact,
+}
+
+/// Result of [`crack_update`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrackUpdate {
+    /// Stress at the end of the step.
+    pub stress: Mandel,
+    /// Crack at the end of the step.
+    pub crack: Crack,
+    /// Decohesion dissipation increment per unit volume (J/m³), see [`crack_update`].
+    pub dissipation: f64,
+    /// Consistent tangent `dσ_{n+1}/dε_{n+1}` of the regime at the end of the step.
+    pub tangent: Option<Mandel4>,
+    /// What the crack did.
+    pub regime: CrackRegime,
+}
+
+impl Crack {
+    /// A fresh crack at onset (zero jump). `n` and `m` are normalised, `m` is flipped so that
+    /// `m·n ≥ 0` (the fixed mode opens, theory D.2: `Δu̇ ≥ 0`).
+    pub fn new(
+        normal: &Vector3<f64>,
+        mode: &Vector3<f64>,
+        direction: JumpDirection,
+        law: CohesiveLaw,
+    ) -> Result<Self, MaterialError> {
+        let (nn, mm) = (normal.norm(), mode.norm());
+        if !(nn.is_finite() && mm.is_finite() && nn > 0.0 && mm > 0.0) {
+            return Err(MaterialError::NonFinite("crack normal or mode"));
+        }
+        let n = normal / nn;
+        let mut m = mode / mm;
+        if m.dot(&n) < 0.0 {
+            m = -m;
+        }
+        Ok(Self {
+            normal: n,
+            mode: m,
+            direction,
+            law,
+            jump: Vector3::zeros(),
+            closure: 0.0,
+            separation: 0.0,
+            separated: false,
+        })
+    }
+
+    /// Opening `[u]·n` (m), never negative.
+    pub fn opening(&self) -> f64 {
+        self.jump.dot(&self.normal)
+    }
+
+    /// Sliding `|[u] − ([u]·n) n|` (m).
+    pub fn sliding(&self) -> f64 {
+        (self.jump - self.opening() * self.normal).norm()
+    }
+
+    /// Effective traction `τ_e` of a stress with this crack's strengths (theory D.2).
+    pub fn effective_traction(&self, stress: &Mandel) -> f64 {
+        self.law
+            .effective_traction(&super::traction::decompose(stress, &self.normal))
+    }
+
+    /// Current normalised strength `g(ū)`.
+    pub fn strength(&self) -> f64 {
+        if self.separated {
+            0.0
+        } else {
+            self.law.softening().strength(self.separation)
+        }
+    }
+}
+
+/// `B` with `B e_k = C : sym(e_k ⊗ n)`, so that `Δσ = −B Δ[u]/L_e` and `Δτ_tr = Bᵀ Δε`.
+fn jump_stiffness(elasticity: &IsotropicElasticity, n: &Vector3<f64>) -> SMatrix<f64, 6, 3> {
+    let mut b = SMatrix::<f64, 6, 3>::zeros();
+    for k in 0..3 {
+        let mut e = Vector3::zeros();
+        e[k] = 1.0;
+        let col = elasticity.lame() * n[k] * tensor::identity()
+            + 2.0 * elasticity.shear() * tensor::sym_dyad(&e, n);
+        b.set_column(k, &col);
+    }
+    b
+}
+
+/// Free (traction-free or frictionless-contact) jump increment of a separated crack.
+///
+/// ```text
+/// open:    Δ[u] = L_e (A^e)⁻¹ τ_tr,  (A^e)⁻¹ = (1/G)[I − n⊗n/(2(1−ν))]        (τ = 0)
+/// contact: Δ[u] = −w n + L_e τ_t,tr/G                                     (τ = τ_n n, τ_n ≤ 0)
+/// ```
+fn free_jump(
+    elasticity: &IsotropicElasticity,
+    n: &Vector3<f64>,
+    opening: f64,
+    trial: &Vector3<f64>,
+    le: f64,
+) -> (Vector3<f64>, Matrix3<f64>, bool) {
+    let g = elasticity.shear();
+    let nn = n * n.transpose();
+    let tn = trial.dot(n);
+    if opening + le * tn / elasticity.p_wave() >= 0.0 {
+        let ae_inv = (Matrix3::identity() - nn / (2.0 * (1.0 - elasticity.poisson()))) / g;
+        (le * ae_inv * trial, le * ae_inv, true)
+    } else {
+        let p = Matrix3::identity() - nn;
+        (-opening * n + le / g * (p * trial), le / g * p, false)
+    }
+}
+
+/// One strain increment of a point whose bulk is elastic and which carries a crack.
+///
+/// ```text
+/// σ_tr = σ_n + C:Δε,   τ_tr = σ_tr·n
+/// contact:      w ≥ 0; closing/reopening at τ_n = 0 within [0, w + closure]
+/// decohesion:   τ_e(τ_tr) > g(ū)  →  Δ[u] from the return map (D.4, option F or A)
+/// separated:    Δ[u] free (τ = 0), or frictionless contact
+/// σ_{n+1} = σ_tr − C:sym(Δ[u]⊗n)/L_e
+/// dissipation = ½ (τ_n + τ_{n+1}) · Δ[u]_dc / L_e   (per unit volume)
+/// D = C − B J Bᵀ/L_e,   J = dΔ[u]/dτ_tr,   B e_k = C:sym(e_k⊗n)
+/// ```
+/// `Δ[u]_dc` is the jump grown by decohesion and by the release at full separation; moving the
+/// faces in contact at zero normal traction does no work and is excluded. The trapezoidal
+/// traction average makes `∫σ:dε` (trapezoid) = stored + dissipated exactly step by step, and
+/// is exact for linear softening in the pure modes. Source: theory D.1, D.4; dissipation D.2.
+pub fn crack_update(
+    elasticity: &IsotropicElasticity,
+    crack: &Crack,
+    stress: &Mandel,
+    strain_increment: &Mandel,
+    effective_length: f64,
+    tangent: bool,
+) -> Result<CrackUpdate, MaterialError> {
+    if !strain_increment.iter().all(|v| v.is_finite()) {
+        return Err(MaterialError::NonFinite("strain increment"));
+    }
+    if !stress.iter().all(|v| v.is_finite()) {
+        return Err(MaterialError::NonFinite("stress"));
+    }
+    if !(effective_length.is_finite() && effective_length > 0.0) {
+        return Err(MaterialError::Parameter(crate::error::ParameterError::new(
+            "effective_length",
+            effective_length,
+            "(0, inf)",
+        )));
+    }
+    let le = effective_length;
+    let n = crack.normal;
+    let m_mod = elasticity.p_wave();
+    let c = elasticity.stiffness();
+    let b = jump_stiffness(elasticity, &n);
+    let tau_start = tensor::traction(stress, &n);
+    let sigma_trial = stress + c * strain_increment;
+    let trial = tensor::traction(&sigma_trial, &n);
+
+    let mut next = crack.clone();
+    let mut jump_contact = Vector3::zeros();
+    let mut jump_dc = Vector3::zeros();
+    let mut jacobian = Matrix3::zeros();
+    let regime;
+
+    if crack.separated {
+        let (dj, jac, open) = free_jump(elasticity, &n, crack.opening(), &trial, le);
+        jump_contact = dj;
+        jacobian = jac;
+        regime = if open {
+            CrackRegime::Separated
+        } else {
+            CrackRegime::SeparatedContact
+        };
+    } else {
+        // Contact: move the faces at zero normal traction within [0, opening + closure].
+        let w = crack.opening();
+        let tn = trial.dot(&n);
+        let dw_zero = le * tn / m_mod;
+        let dw = if tn < 0.0 && w > 0.0 {
+            dw_zero.max(-w)
+        } else if tn > 0.0 && crack.closure > 0.0 {
+            dw_zero.min(crack.closure)
+        } else {
+            0.0
+        };
+        let mut tau = trial;
+        let mut contact_regime = None;
+        if dw != 0.0 {
+            jump_contact = dw * n;
+            next.closure -= dw;
+            next.jump += jump_contact;
+            tau -= m_mod * dw / le * n;
+            if dw == dw_zero {
+                jacobian = le / m_mod * n * n.transpose();
+                contact_regime = Some(CrackRegime::Contact);
+            } else if dw == -w {
+                next.jump -= next.opening() * n; // exactly zero opening, no round-off gap
+                next.closure = crack.closure + w;
+                contact_regime = Some(CrackRegime::Closed);
+            }
+        } else if w <= 0.0 && tn < 0.0 {
+            contact_regime = Some(CrackRegime::Closed);
+        }
+        let solution = match crack.direction {
+            JumpDirection::FixedMode => fixed_mode_return(
+                elasticity,
+                &crack.law,
+                &n,
+                &crack.mode,
+                &tau,
+                crack.separation,
+                le,
+            )?,
+            JumpDirection::Associated => {
+                associated_return(elasticity, &crack.law, &n, &tau, crack.separation, le)?
+            }
+        };
+        if solution.jump_increment == Vector3::zeros() {
+            regime = contact_regime.unwrap_or(CrackRegime::Elastic);
+        } else {
+            jump_dc = solution.jump_increment;
+            next.jump += jump_dc;
+            next.separation = crack.separation + solution.separation_increment;
+            if solution.separated {
+                next.separated = true;
+                next.separation = crack.law.softening().full_separation();
+                let (dj, jac, open) =
+                    free_jump(elasticity, &n, next.opening(), &solution.traction, le);
+                if open {
+                    jump_dc += dj;
+                    next.jump += dj;
+                } else {
+                    // The release ends in contact: the normal closing does no work.
+                    let normal_part = dj.dot(&n) * n;
+                    jump_dc += dj - normal_part;
+                    jump_contact += normal_part;
+                    next.jump += dj;
+                    next.jump -= next.opening() * n;
+                }
+                jacobian = jac;
+                regime = CrackRegime::Separating;
+            } else {
+                jacobian = solution.jacobian;
+                regime = CrackRegime::Decohering;
+            }
+        }
+    }
+
+    let total = jump_contact + jump_dc;
+    let new_stress = sigma_trial - b * total / le;
+    let tau_end = tensor::traction(&new_stress, &n);
+    let dissipation = 0.5 * (tau_start + tau_end).dot(&jump_dc) / le;
+    if !new_stress.iter().all(|v| v.is_finite()) || !dissipation.is_finite() {
+        return Err(MaterialError::NonFinite("crack update"));
+    }
+    let tangent = tangent.then(|| c - b * jacobian * b.transpose() / le);
+    Ok(CrackUpdate {
+        stress: new_stress,
+        crack: next,
+        dissipation,
+        tangent,
+        regime,
+    })
+}
+
+/// The traction of a stress on a crack plane, split into τ_n and τ_t (re-exported helper).
+pub fn crack_traction(crack: &Crack, stress: &Mandel) -> Traction {
+    super::traction::decompose(stress, &crack.normal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn crack(direction: JumpDirection, mode: Vector3<f64>) -> (IsotropicElasticity, Crack) {
+        let el = IsotropicElasticity::new(207e9, 0.3).unwrap();
+        let law = CohesiveLaw {
+            normal_strength: 5e8,
+            shear_strength: 4e8,
+            softening_slope: 1e4,
+            mixity: 1.2,
+        };
+        (
+            el,
+            Crack::new(&Vector3::x(), &mode, direction, law).unwrap(),
+        )
+    }
+
+    fn fd_tangent(
+        el: &IsotropicElasticity,
+        cr: &Crack,
+        s: &Mandel,
+        de: &Mandel,
+        le: f64,
+    ) -> Mandel4 {
+        let mut d = Mandel4::zeros();
+        for k in 0..6 {
+            let mut e = Mandel::zeros();
+            e[k] = 1e-9;
+            let p = crack_update(el, cr, s, &(de + e), le, false)
+                .unwrap()
+                .stress;
+            let m = crack_update(el, cr, s, &(de - e), le, false)
+                .unwrap()
+                .stress;
+            d.set_column(k, &((p - m) / 2e-9));
+        }
+        d
+    }
+
+    #[test]
+    fn crack_update_works() {
+        // Start on the surface in mixed tension + shear, then decohere: tangent vs central FD.
+        for direction in [JumpDirection::FixedMode, JumpDirection::Associated] {
+            let (el, cr) = crack(direction, Vector3::new(0.9, 0.3, 0.1));
+            let s = tensor::from_components([4.0e8, 1.7e8, 1.7e8, 0.0, 0.3e8, 1.5e8]);
+            let de = tensor::from_components([5e-4, 0.0, 0.0, 0.0, 2e-5, 1e-4]);
+            let u = crack_update(&el, &cr, &s, &de, 0.002, true).unwrap();
+            assert_eq!(u.regime, CrackRegime::Decohering);
+            assert!(u.dissipation > 0.0);
+            assert_relative_eq!(
+                u.crack.effective_traction(&u.stress),
+                u.crack.strength(),
+                epsilon = 1e-12
+            );
+            let fd = fd_tangent(&el, &cr, &s, &de, 0.002);
+            let d = u.tangent.unwrap();
+            assert!(
+                (d - fd).norm() <= 1e-6 * el.young(),
+                "{direction:?}: {}",
+                (d - fd).norm()
+            );
+        }
+    }
+
+    #[test]
+    fn crack_update_handles_errors() {
+        let (el, cr) = crack(JumpDirection::FixedMode, Vector3::x());
+        let s = Mandel::zeros();
+        let nan = tensor::from_components([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(crack_update(&el, &cr, &s, &nan, 0.002, false).is_err());
+        assert!(crack_update(&el, &cr, &s, &Mandel::zeros(), -1.0, false).is_err());
+        // Compression on a closed virgin crack: elastic, no opening, no dissipation.
+        let de = tensor::from_components([-1e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let u = crack_update(&el, &cr, &s, &de, 0.002, true).unwrap();
+        assert_eq!(u.regime, CrackRegime::Closed);
+        assert_eq!(u.crack.opening(), 0.0);
+        assert_eq!(u.dissipation, 0.0);
+        assert_relative_eq!(u.tangent.unwrap(), el.stiffness());
+        assert_relative_eq!(u.stress[0], -1e-3 * el.p_wave(), max_relative = 1e-14);
+    }
+}
