@@ -183,10 +183,11 @@ fn free_jump(
 /// dissipation = ½ (τ_n + τ_{n+1}) · Δ[u]_dc / L_e   (per unit volume)
 /// D = C − B J Bᵀ/L_e,   J = dΔ[u]/dτ_tr,   B e_k = C:sym(e_k⊗n)
 /// ```
-/// `Δ[u]_dc` is the jump grown by decohesion and by the release at full separation; moving the
-/// faces in contact at zero normal traction does no work and is excluded. The trapezoidal
-/// traction average makes `∫σ:dε` (trapezoid) = stored + dissipated exactly step by step, and
-/// is exact for linear softening in the pure modes. Source: theory D.1, D.4; dissipation D.2.
+/// `Δ[u]_dc` is the jump grown on the decohesion surface (up to `ū = 1/S_m`); moving the faces
+/// at zero traction (contact, or the free release past full separation) does no work and is
+/// excluded. The trapezoidal traction average is exact for linear softening along a fixed
+/// traction ray, and makes `∫σ:dε` (trapezoid) = stored + dissipated step by step while the
+/// crack decoheres. Source: theory D.1, D.4; dissipation D.2.
 pub fn crack_update(
     elasticity: &IsotropicElasticity,
     crack: &Crack,
@@ -218,14 +219,14 @@ pub fn crack_update(
     let trial = tensor::traction(&sigma_trial, &n);
 
     let mut next = crack.clone();
-    let mut jump_contact = Vector3::zeros();
+    let mut jump_free = Vector3::zeros();
     let mut jump_dc = Vector3::zeros();
     let mut jacobian = Matrix3::zeros();
     let regime;
 
     if crack.separated {
         let (dj, jac, open) = free_jump(elasticity, &n, crack.opening(), &trial, le);
-        jump_contact = dj;
+        jump_free = dj;
         jacobian = jac;
         regime = if open {
             CrackRegime::Separated
@@ -247,9 +248,9 @@ pub fn crack_update(
         let mut tau = trial;
         let mut contact_regime = None;
         if dw != 0.0 {
-            jump_contact = dw * n;
+            jump_free = dw * n;
             next.closure -= dw;
-            next.jump += jump_contact;
+            next.jump += jump_free;
             tau -= m_mod * dw / le * n;
             if dw == dw_zero {
                 jacobian = le / m_mod * n * n.transpose();
@@ -287,15 +288,10 @@ pub fn crack_update(
                 next.separation = crack.law.softening().full_separation();
                 let (dj, jac, open) =
                     free_jump(elasticity, &n, next.opening(), &solution.traction, le);
-                if open {
-                    jump_dc += dj;
-                    next.jump += dj;
-                } else {
-                    // The release ends in contact: the normal closing does no work.
-                    let normal_part = dj.dot(&n) * n;
-                    jump_dc += dj - normal_part;
-                    jump_contact += normal_part;
-                    next.jump += dj;
+                // Past ū = 1/S_m the faces are free: the release does no work.
+                jump_free += dj;
+                next.jump += dj;
+                if !open {
                     next.jump -= next.opening() * n;
                 }
                 jacobian = jac;
@@ -307,7 +303,7 @@ pub fn crack_update(
         }
     }
 
-    let total = jump_contact + jump_dc;
+    let total = jump_free + jump_dc;
     let new_stress = sigma_trial - b * total / le;
     let tau_end = tensor::traction(&new_stress, &n);
     let dissipation = 0.5 * (tau_start + tau_end).dot(&jump_dc) / le;
