@@ -8,6 +8,7 @@
 //!   convergence;
 //! * pure sliding (simple shear ε12, n = e1): `G_II = τ_t0/(2 b S_m)` for b = 1 and 2;
 //! * proportional mixed mode with the associated jump: `G(a) = 1/(2 S_m (cos a/τ_n0 + b sin a/τ_t0))`.
+//!
 //! References: theory D.3 (energies), D.4 (return map), D.5 (single-point energy check).
 
 use approx::assert_relative_eq;
@@ -166,7 +167,12 @@ fn opening_follows_closed_form_and_dissipates_g_i() {
         // Closed form of D.5 at every step, lateral stresses λ/M σ11.
         for (strain, stress) in &r.history {
             let expected = d5_stress(strain[0], m, 5e8, 1e4, le);
-            assert!((stress[0] - expected).abs() <= 1e-9 * 5e8, "{} {}", stress[0], expected);
+            assert!(
+                (stress[0] - expected).abs() <= 1e-9 * 5e8,
+                "{} {}",
+                stress[0],
+                expected
+            );
             assert!((stress[1] - lam / m * stress[0]).abs() <= 1e-9 * 5e8);
             assert!((stress[2] - lam / m * stress[0]).abs() <= 1e-9 * 5e8);
         }
@@ -196,7 +202,9 @@ fn opening_energy_converges_with_steps() {
     }
     // Least-squares slope of log(error) against log(step).
     let n = points.len() as f64;
-    let (sx, sy) = points.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
     let (sxx, sxy) = points
         .iter()
         .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
@@ -221,7 +229,11 @@ fn sliding_dissipates_g_ii() {
         let gamma_f = 5e8 / el.shear() + 1.0 / (b_expected * 1e4 * le);
         let e12 = tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
         let r = pull(&b, &e12, 1.5 * gamma_f, 4000);
-        assert_relative_eq!(r.peak[5] / std::f64::consts::SQRT_2, 5e8, max_relative = 2e-3);
+        assert_relative_eq!(
+            r.peak[5] / std::f64::consts::SQRT_2,
+            5e8,
+            max_relative = 2e-3
+        );
         assert_relative_eq!(r.dissipation * le, shear_energy, max_relative = 1e-9);
         assert_relative_eq!(r.external_work * le, shear_energy, max_relative = 1e-3);
         // Closed form: σ12 = τ_t0 (1 − b S_m L_e γ)/(1 − b S_m L_e τ_t0/G) on the softening branch.

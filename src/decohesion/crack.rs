@@ -227,6 +227,10 @@ pub fn crack_update(
     if crack.separated {
         let (dj, jac, open) = free_jump(elasticity, &n, crack.opening(), &trial, le);
         jump_free = dj;
+        next.jump += dj;
+        if !open {
+            next.jump -= next.opening() * n; // exactly closed, no round-off gap
+        }
         jacobian = jac;
         regime = if open {
             CrackRegime::Separated

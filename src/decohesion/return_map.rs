@@ -126,9 +126,11 @@ const RESIDUAL_TOLERANCE: f64 = 1e-14;
 /// F(Δu) = τ_e(τ(Δu)) − g(ū + κ_m Δu) = 0,    κ_m = m·n + b |m − (m·n) n|
 /// dΔu/dτ_tr = v / (v·A^e m/L_e − S_m κ_m),   v = ∂τ_e/∂τ
 /// ```
-/// F is convex in Δu, so the first root lies left of the minimiser of F. If F has no root
-/// before `g` reaches 0, the solve stops at full separation (`separated = true`,
-/// `Δu = (1/S_m − ū)/κ_m`). `m` must be a unit vector with `m·n ≥ 0`.
+/// F is convex in Δu, so the first root lies left of the minimiser of F. If F is still
+/// decreasing when `g` reaches 0, the solve stops at full separation (`separated = true`,
+/// `Δu = (1/S_m − ū)/κ_m`). If F has an interior minimum above 0 (the traction has drifted
+/// so that no jump along m reaches the surface, possible in mixed loading) the solve returns
+/// [`MaterialError::NotConverged`]. `m` must be a unit vector with `m·n ≥ 0`.
 #[allow(clippy::too_many_arguments)]
 pub fn fixed_mode_return(
     elasticity: &IsotropicElasticity,
@@ -179,6 +181,15 @@ pub fn fixed_mode_return(
             }
         }
         hi = b;
+        if residual(hi) > 0.0 {
+            // F has an interior minimum above zero: no jump along m brings the traction back
+            // to the surface. Refuse rather than separate the crack prematurely.
+            return Err(MaterialError::NotConverged {
+                solver: "decohesion fixed-mode return (no jump along m reaches the surface)",
+                iterations: 0,
+                residual: residual(hi),
+            });
+        }
     }
     if residual(hi) > 0.0 {
         return Ok(JumpSolution {

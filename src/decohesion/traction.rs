@@ -25,10 +25,11 @@ impl Traction {
     /// ```
     pub fn from_vector(traction: &Vector3<f64>, normal: &Vector3<f64>) -> Self {
         let tn = traction.dot(normal);
-        Self {
-            normal: tn,
-            shear: traction - tn * normal,
-        }
+        let mut shear = traction - tn * normal;
+        // Project twice: with |τ_n| ≫ |τ_t| one projection leaves a round-off component along n
+        // (ε |τ|) that would dominate a tiny shear and its direction.
+        shear -= shear.dot(normal) * normal;
+        Self { normal: tn, shear }
     }
 
     /// The traction vector `τ = τ_n n + τ_t(vec)`.
