@@ -186,21 +186,8 @@ fn opening_follows_closed_form_and_dissipates_g_i() {
     }
 }
 
-#[test]
-fn opening_energy_converges_with_steps() {
-    // The dissipation is integrated exactly by the trapezoidal crack work (linear softening,
-    // onset located inside the step); the external work converges at second order (D.5).
-    let le = 0.01;
-    let b = point(parameters(le));
-    let g_i = 2.5e4;
-    let mut points = Vec::new();
-    for steps in [125, 250, 500, 1000, 2000, 4000, 8000] {
-        let r = pull(&b, &e11(), 0.02, steps);
-        assert_relative_eq!(r.dissipation * le, g_i, max_relative = 1e-10);
-        let err = (r.external_work * le - g_i).abs() / g_i;
-        points.push(((0.02 / steps as f64).ln(), err.ln()));
-    }
-    // Least-squares slope of log(error) against log(step).
+/// Least-squares slope of log(error) against log(step size).
+fn observed_order(points: &[(f64, f64)]) -> f64 {
     let n = points.len() as f64;
     let (sx, sy) = points
         .iter()
@@ -208,9 +195,38 @@ fn opening_energy_converges_with_steps() {
     let (sxx, sxy) = points
         .iter()
         .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
-    let order = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-    eprintln!("external-work order of convergence: {order:.3}");
-    assert!((order - 2.0).abs() < 0.35, "order {order}");
+    (n * sxy - sx * sy) / (n * sxx - sx * sx)
+}
+
+#[test]
+fn opening_energy_converges_with_steps() {
+    // Dissipation: pull to 1.5 e_f with step counts never divisible by 3, so that both kinks
+    // (onset and separation) fall inside a step. Both the dissipation and the external work
+    // (trapezoid) converge at second order (theory D.5: "O(Δε²) from the two kinks only").
+    let le = 0.01;
+    let b = point(parameters(le));
+    let g_i = 2.5e4;
+    let (mut dissipation, mut work) = (Vec::new(), Vec::new());
+    for steps in [125, 250, 500, 1000, 2000, 4000, 8000] {
+        let r = pull(&b, &e11(), 0.015, steps);
+        let h = (0.015 / steps as f64).ln();
+        dissipation.push((h, ((r.dissipation * le - g_i).abs() / g_i).ln()));
+        // The external work on the D.5 procedure (pull to 2 e_f; the two kink errors of the
+        // trapezoid partly cancel on [0, 1.5 e_f], which blurs its order).
+        let r2 = pull(&b, &e11(), 0.02, steps);
+        work.push((h, ((r2.external_work * le - g_i).abs() / g_i).ln()));
+        if steps == 4000 {
+            assert!((r.dissipation * le - g_i).abs() < 1e-3 * g_i);
+        }
+    }
+    let (od, ow) = (observed_order(&dissipation), observed_order(&work));
+    eprintln!("order of convergence: dissipation {od:.3}, external work {ow:.3}");
+    eprintln!(
+        "dissipation errors: {:?}",
+        dissipation.iter().map(|p| p.1.exp()).collect::<Vec<_>>()
+    );
+    assert!((od - 2.0).abs() < 0.35, "dissipation order {od}");
+    assert!((ow - 2.0).abs() < 0.35, "work order {ow}");
 }
 
 #[test]
@@ -234,7 +250,7 @@ fn sliding_dissipates_g_ii() {
             5e8,
             max_relative = 2e-3
         );
-        assert_relative_eq!(r.dissipation * le, shear_energy, max_relative = 1e-9);
+        assert_relative_eq!(r.dissipation * le, shear_energy, max_relative = 1e-6);
         assert_relative_eq!(r.external_work * le, shear_energy, max_relative = 1e-3);
         // Closed form: σ12 = τ_t0 (1 − b S_m L_e γ)/(1 − b S_m L_e τ_t0/G) on the softening branch.
         let c = b_expected * 1e4 * le;

@@ -167,7 +167,7 @@ fn unloading_is_elastic_and_decohesion_resumes_where_it_stopped() {
     }
     let d_rest: f64 = rest.iter().map(|s| s.dissipation).sum();
     assert!(d_rest > 0.0);
-    assert_relative_eq!((d_load + d_rest) * le, 2.5e4, max_relative = 1e-9);
+    assert_relative_eq!((d_load + d_rest) * le, 2.5e4, max_relative = 1e-6);
 }
 
 #[test]
@@ -314,24 +314,8 @@ fn consistent_tangent_matches_finite_differences() {
                 (d - fd).norm()
             );
         }
-        if direction == JumpDirection::FixedMode {
-            // Along this mixed path the traction drifts away from what the frozen m can relax:
-            // the fixed-mode return reports it instead of separating the crack silently.
-            let mut s = state.clone();
-            let step = 5e-4 * dir;
-            let err = (0..100).find_map(|_| match b.update(&s, &step, TangentRequest::NONE) {
-                Ok(u) => {
-                    s = u.state;
-                    None
-                }
-                Err(e) => Some(e),
-            });
-            assert!(
-                matches!(err, Some(MaterialError::NotConverged { .. })),
-                "{err:?}"
-            );
-            continue;
-        }
+        // Mixed path to full separation. For option F the traction rotates away from what
+        // the frozen m can relax, and the crack separates when the surface shrinks past it.
         follow(&b, &mut state, &mut strain, &[0.05 * dir], 100);
         assert!(b.failed(&state));
         let de = 1e-5 * dir;

@@ -117,6 +117,82 @@ impl OnsetCriterion for PrescribedOnset {
     }
 }
 
+/// Onset at loss of ellipticity of the bulk tangent (`trigger = "bifurcation"`), with n and m
+/// from the localization analysis and strengths set so that the onset traction lies on the
+/// decohesion surface.
+///
+/// ```text
+/// margin = det_a_ratio = min_n det A(n) / det A^e          (theory C.6; onset when ≤ 0)
+/// r = τ_t0/τ_n0 (input),  τ_n0 = sqrt(<τ_n>² + τ_t²/r²),  τ_t0 = r τ_n0   (theory D.4, recommendation)
+/// ```
+/// With `fixed_normal = Some(n)` only that normal is analysed (the 1-D MPM uses `n = e1`).
+/// The continuum tangent (A.7) is used by default, the consistent one (A.6) on request.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BifurcationOnset {
+    /// Analyse the consistent tangent instead of the continuum tangent.
+    pub use_consistent_tangent: bool,
+    /// Analyse only this normal instead of searching the hemisphere.
+    pub fixed_normal: Option<Vector3<f64>>,
+}
+
+impl OnsetCriterion for BifurcationOnset {
+    fn name(&self) -> &'static str {
+        "bifurcation"
+    }
+
+    fn tangent_request(&self) -> TangentRequest {
+        if self.use_consistent_tangent {
+            TangentRequest::CONSISTENT
+        } else {
+            TangentRequest::CONTINUUM
+        }
+    }
+
+    fn check(
+        &self,
+        elasticity: &IsotropicElasticity,
+        _parameters: &DecohesionParameters,
+        _stress: &Mandel,
+        consistent: Option<&Mandel4>,
+        continuum: Option<&Mandel4>,
+    ) -> Result<OnsetCheck, MaterialError> {
+        let tangent = if self.use_consistent_tangent {
+            consistent
+        } else {
+            continuum
+        }
+        .ok_or(MaterialError::NonFinite(
+            "bulk tangent for the bifurcation check",
+        ))?;
+        let loc = match &self.fixed_normal {
+            Some(n) => crate::bifurcation::evaluate_normal(tangent, elasticity, n),
+            None => crate::bifurcation::search(tangent, elasticity),
+        };
+        if !loc.det_ratio.is_finite() {
+            return Err(MaterialError::NonFinite("det A ratio"));
+        }
+        Ok(OnsetCheck {
+            margin: loc.det_ratio,
+            indicator: loc.det_ratio,
+            effective_traction: 0.0,
+            normal: loc.normal,
+            mode: loc.mode,
+        })
+    }
+
+    fn strengths(
+        &self,
+        parameters: &DecohesionParameters,
+        stress: &Mandel,
+        normal: &Vector3<f64>,
+    ) -> (f64, f64) {
+        let r = parameters.strength_ratio();
+        let t = decompose(stress, normal);
+        let tn0 = t.normal.max(0.0).hypot(t.shear.norm() / r);
+        (tn0, r * tn0)
+    }
+}
+
 /// The bulk behaviour until onset, then an elastic bulk with a crack (theory D).
 #[derive(Debug, Clone)]
 pub struct Decohering<B: Behaviour, O: OnsetCriterion> {

@@ -57,6 +57,9 @@ pub enum CrackRegime {
     Decohering,
     /// Full separation was reached in this step.
     Separating,
+    /// Full separation forced in this step: the fixed mode m could no longer bring the
+    /// traction back to the shrinking decohesion surface (mixed loading, option F).
+    ForcedSeparation,
     /// Fully separated, open and traction-free.
     Separated,
     /// Fully separated and closed: compression only, no shear.
@@ -183,11 +186,13 @@ fn free_jump(
 /// dissipation = ½ (τ_n + τ_{n+1}) · Δ[u]_dc / L_e   (per unit volume)
 /// D = C − B J Bᵀ/L_e,   J = dΔ[u]/dτ_tr,   B e_k = C:sym(e_k⊗n)
 /// ```
-/// `Δ[u]_dc` is the jump grown on the decohesion surface (up to `ū = 1/S_m`); moving the faces
-/// at zero traction (contact, or the free release past full separation) does no work and is
-/// excluded. The trapezoidal traction average is exact for linear softening along a fixed
-/// traction ray, and makes `∫σ:dε` (trapezoid) = stored + dissipated step by step while the
-/// crack decoheres. Source: theory D.1, D.4; dissipation D.2.
+/// `Δ[u]_dc` is the jump grown by decohesion, including the free release in the step that
+/// reaches full separation; moving the faces in contact at zero normal traction, or a
+/// separated crack's free faces, does no work and is excluded. With the trapezoidal traction
+/// average `∫σ:dε` (trapezoid) = stored + dissipated holds step by step while the crack
+/// decoheres or separates; the dissipation is second-order accurate (exact for linear
+/// softening on a fixed traction ray, except in the step that reaches separation).
+/// Source: theory D.1, D.4; dissipation D.2.
 pub fn crack_update(
     elasticity: &IsotropicElasticity,
     crack: &Crack,
@@ -288,18 +293,23 @@ pub fn crack_update(
             next.jump += jump_dc;
             next.separation = crack.separation + solution.separation_increment;
             if solution.separated {
+                // Full separation within the step: from here the faces are free, so the
+                // whole step's jump is the free jump from the trial traction.
                 next.separated = true;
                 next.separation = crack.law.softening().full_separation();
-                let (dj, jac, open) =
-                    free_jump(elasticity, &n, next.opening(), &solution.traction, le);
-                // Past ū = 1/S_m the faces are free: the release does no work.
-                jump_free += dj;
+                next.jump -= jump_dc;
+                let (dj, jac, open) = free_jump(elasticity, &n, next.opening(), &tau, le);
+                jump_dc = dj;
                 next.jump += dj;
                 if !open {
                     next.jump -= next.opening() * n;
                 }
                 jacobian = jac;
-                regime = CrackRegime::Separating;
+                regime = if solution.forced {
+                    CrackRegime::ForcedSeparation
+                } else {
+                    CrackRegime::Separating
+                };
             } else {
                 jacobian = solution.jacobian;
                 regime = CrackRegime::Decohering;

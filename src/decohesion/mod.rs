@@ -18,7 +18,9 @@ pub mod return_map;
 pub mod softening;
 pub mod traction;
 
-pub use behaviour::{Decohering, DecoheringState, OnsetCheck, OnsetCriterion, PrescribedOnset};
+pub use behaviour::{
+    BifurcationOnset, Decohering, DecoheringState, OnsetCheck, OnsetCriterion, PrescribedOnset,
+};
 pub use crack::{crack_update, Crack, CrackRegime, CrackUpdate};
 pub use parameters::{
     snap_back_check, snap_back_check_associated, DecohesionParameters, JumpDirection,

@@ -56,6 +56,9 @@ pub struct JumpSolution {
     pub separation_increment: f64,
     /// True when the softening reached `g = 0` (full separation) in this solve.
     pub separated: bool,
+    /// True when the separation was forced: no jump along the fixed mode m could bring the
+    /// traction back to the surface (mixed loading, option F only).
+    pub forced: bool,
     /// `dΔ[u]/dτ_tr` at the solution (zero when separated or elastic).
     pub jacobian: Matrix3<f64>,
     /// Iterations of the scalar solve.
@@ -69,6 +72,7 @@ impl JumpSolution {
             traction: *trial,
             separation_increment: 0.0,
             separated: false,
+            forced: false,
             jacobian: Matrix3::zeros(),
             iterations: 0,
         }
@@ -129,8 +133,9 @@ const RESIDUAL_TOLERANCE: f64 = 1e-14;
 /// F is convex in Δu, so the first root lies left of the minimiser of F. If F is still
 /// decreasing when `g` reaches 0, the solve stops at full separation (`separated = true`,
 /// `Δu = (1/S_m − ū)/κ_m`). If F has an interior minimum above 0 (the traction has drifted
-/// so that no jump along m reaches the surface, possible in mixed loading) the solve returns
-/// [`MaterialError::NotConverged`]. `m` must be a unit vector with `m·n ≥ 0`.
+/// so that no jump along m reaches the shrinking surface, possible in mixed loading near the
+/// end of softening) the crack separates too, flagged `forced`. `m` must be a unit vector
+/// with `m·n ≥ 0`.
 #[allow(clippy::too_many_arguments)]
 pub fn fixed_mode_return(
     elasticity: &IsotropicElasticity,
@@ -183,11 +188,16 @@ pub fn fixed_mode_return(
         hi = b;
         if residual(hi) > 0.0 {
             // F has an interior minimum above zero: no jump along m brings the traction back
-            // to the surface. Refuse rather than separate the crack prematurely.
-            return Err(MaterialError::NotConverged {
-                solver: "decohesion fixed-mode return (no jump along m reaches the surface)",
-                iterations: 0,
-                residual: residual(hi),
+            // to the shrinking surface (mixed loading near the end of softening). The crack
+            // cannot hold the traction: it separates (reported as a forced separation).
+            return Ok(JumpSolution {
+                jump_increment: hi * mode,
+                traction: trial_traction - hi * w,
+                separation_increment: (softening.full_separation() - separation).max(0.0),
+                separated: true,
+                forced: true,
+                jacobian: Matrix3::zeros(),
+                iterations: 1,
             });
         }
     }
@@ -197,6 +207,7 @@ pub fn fixed_mode_return(
             traction: trial_traction - du_max * w,
             separation_increment: kappa * du_max,
             separated: true,
+            forced: false,
             jacobian: Matrix3::zeros(),
             iterations: 1,
         });
@@ -221,6 +232,7 @@ pub fn fixed_mode_return(
         traction: t.vector(normal),
         separation_increment: kappa * du,
         separated: false,
+        forced: false,
         jacobian,
         iterations,
     })
@@ -390,6 +402,7 @@ pub fn associated_return(
         traction: traction.vector(normal),
         separation_increment: if separated { remaining } else { dubar },
         separated,
+        forced: false,
         jacobian,
         iterations,
     })
@@ -514,6 +527,13 @@ mod tests {
         let s = associated_return(&el, &law, &n, &big, 0.0, 0.002).unwrap();
         assert!(s.separated);
         assert_relative_eq!(s.jump_increment[0], 1e-4, max_relative = 1e-12);
+        // Fixed m = n cannot relax a shear traction above the remaining strength: forced
+        // separation, flagged.
+        let s = fixed_mode_return(&el, &law, &n, &n, &Vector3::new(6e8, 3e8, 0.0), 5e-5, 0.002)
+            .unwrap();
+        assert!(s.separated && s.forced);
+        let s = fixed_mode_return(&el, &law, &n, &n, &big, 0.0, 0.002).unwrap();
+        assert!(s.separated && !s.forced);
         // NaN input is reported, not propagated.
         assert!(matches!(
             fixed_mode_return(
