@@ -1,18 +1,54 @@
 //! From validated case tables to one concrete, monomorphised behaviour.
+//!
+//! The run-time choices of a case (model, hardening, coalescence, nucleation, decohesion and
+//! its trigger) are turned into one concrete type here, once, so that the hot loop of a run
+//! contains exactly the effects the case asks for.
 
 use std::path::Path;
 
-use crate::case::material::ModelKind;
-use crate::case::{CaseError, DecohesionConfig, MaterialConfig};
+use nalgebra::Vector3;
+
+use crate::case::material::{JumpDirectionKind, ModelKind, PorosityUpdateKind, TriggerKind};
+use crate::case::{CaseError, DecohesionConfig, MaterialConfig, TangentChoice};
+use crate::decohesion::{
+    BifurcationOnset, Decohering, DecohesionParameters, JumpDirection, PrescribedOnset,
+};
 use crate::elastic::Elastic;
 use crate::elasticity::IsotropicElasticity;
-use crate::material::BehaviourVisitor;
+use crate::error::ParameterError;
+use crate::gtn::{self, Coalescence, GtnParameters, Nucleation, PorosityUpdate};
+use crate::material::{Behaviour, BehaviourVisitor};
 
 /// The bulk model of a case.
 #[derive(Debug, Clone)]
 pub enum BulkModel {
     /// Linear elasticity.
     Elastic(IsotropicElasticity),
+    /// Gurson–Tvergaard–Needleman.
+    Gtn(GtnParameters),
+}
+
+/// How a crack starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Trigger {
+    /// On a given normal when τ_e reaches 1.
+    Prescribed(Vector3<f64>),
+    /// At det A ≤ 0.
+    Bifurcation {
+        /// Analyse the consistent tangent.
+        consistent: bool,
+        /// Analyse only this normal (the 1-D MPM uses e1).
+        fixed_normal: Option<Vector3<f64>>,
+    },
+}
+
+/// Validated decohesion input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DecohesionSpec {
+    /// Strengths, energies, L_e and jump direction.
+    pub parameters: DecohesionParameters,
+    /// Onset rule.
+    pub trigger: Trigger,
 }
 
 /// A validated material: bulk model plus optional decohesion.
@@ -20,8 +56,8 @@ pub enum BulkModel {
 pub struct MaterialSpec {
     /// The bulk model.
     pub bulk: BulkModel,
-    /// The decohesion table, if the case asks for it.
-    pub decohesion: Option<DecohesionConfig>,
+    /// Decohesion, if the case asks for it.
+    pub decohesion: Option<DecohesionSpec>,
 }
 
 impl MaterialSpec {
@@ -29,52 +65,215 @@ impl MaterialSpec {
     pub fn elasticity(&self) -> IsotropicElasticity {
         match &self.bulk {
             BulkModel::Elastic(e) => *e,
+            BulkModel::Gtn(p) => p.elasticity,
         }
     }
 
-    /// The stress scale used for tolerances and formulas (yield stress, or E/1000).
-    pub fn yield_stress(&self) -> Option<f64> {
+    /// GTN parameters, if the bulk is GTN.
+    pub fn gtn(&self) -> Option<&GtnParameters> {
         match &self.bulk {
+            BulkModel::Gtn(p) => Some(p),
             BulkModel::Elastic(_) => None,
         }
     }
+
+    /// A copy with the decohesion effective length set (MPM: L_e = dx/np) and, for the
+    /// bifurcation trigger, the analysed normal fixed (1-D: the bar axis).
+    pub fn with_decohesion_geometry(
+        &self,
+        effective_length: f64,
+        fixed_normal: Option<Vector3<f64>>,
+    ) -> Self {
+        let mut s = self.clone();
+        if let Some(d) = &mut s.decohesion {
+            d.parameters.effective_length = effective_length;
+            if let Trigger::Bifurcation {
+                fixed_normal: f, ..
+            } = &mut d.trigger
+            {
+                *f = fixed_normal;
+            }
+        }
+        s
+    }
 }
 
-/// Validates `[material]` (and `[decohesion]`) into a [`MaterialSpec`].
+/// The case key of a parameter named by a kernel's [`ParameterError`].
+pub fn parameter_key(name: &str) -> String {
+    match name {
+        "critical_porosity" | "failure_porosity" => format!("material.coalescence.{name}"),
+        "volume_fraction" | "mean_strain" | "deviation" => format!("material.nucleation.{name}"),
+        "normal_strength" | "shear_strength" | "opening_energy" | "shear_energy"
+        | "effective_length" => format!("decohesion.{name}"),
+        _ => format!("material.{name}"),
+    }
+}
+
+/// A kernel's parameter error as a case error naming the key.
+pub fn parameter_error(file: &Path, e: &ParameterError) -> CaseError {
+    CaseError::key(
+        file,
+        parameter_key(e.name),
+        format!("{} is outside the allowed range {}", e.value, e.allowed),
+    )
+}
+
+/// Validates `[material]` and `[decohesion]` into a [`MaterialSpec`].
+///
+/// `tangent` is the `[bifurcation]` tangent choice (continuum when absent), used by the
+/// bifurcation trigger; `needs_length` requires `decohesion.effective_length` (point runs).
 pub fn material_spec(
     file: &Path,
     material: &MaterialConfig,
     decohesion: Option<&DecohesionConfig>,
+    tangent: TangentChoice,
+    needs_length: bool,
 ) -> Result<MaterialSpec, CaseError> {
     material.check_model_keys(file)?;
     let elasticity = material.elasticity(file)?;
     let bulk = match material.model {
         ModelKind::Elastic => BulkModel::Elastic(elasticity),
         ModelKind::Gtn => {
-            return Err(CaseError::key(
-                file,
-                "material.model",
-                "\"gtn\" is not available in this build yet",
-            ))
+            let p = GtnParameters {
+                elasticity,
+                yield_stress: material.yield_stress.unwrap_or(f64::NAN),
+                hardening_modulus: material.hardening_modulus.unwrap_or(0.0),
+                q1: material.q1.unwrap_or(1.0),
+                q2: material.q2.unwrap_or(1.0),
+                q3: material.q3.unwrap_or(1.0),
+                porosity: material.porosity.unwrap_or(0.0),
+                coalescence: material.coalescence.map(|c| Coalescence {
+                    critical_porosity: c.critical_porosity,
+                    failure_porosity: c.failure_porosity,
+                }),
+                nucleation: material.nucleation.map(|n| Nucleation {
+                    volume_fraction: n.volume_fraction,
+                    mean_strain: n.mean_strain,
+                    deviation: n.deviation,
+                }),
+                porosity_update: match material.porosity_update.unwrap_or_default() {
+                    PorosityUpdateKind::Exponential => PorosityUpdate::Exponential,
+                    PorosityUpdateKind::BackwardEuler => PorosityUpdate::BackwardEuler,
+                },
+            };
+            p.validate().map_err(|e| parameter_error(file, &e))?;
+            BulkModel::Gtn(p)
         }
     };
-    if let Some(d) = decohesion {
-        d.check_ranges(file)?;
-        return Err(CaseError::key(
-            file,
-            "decohesion",
-            "the decohesion effect is not available in this build yet",
-        ));
+    let decohesion = match decohesion {
+        None => None,
+        Some(d) => {
+            d.check_ranges(file)?;
+            let effective_length = match (d.effective_length, needs_length) {
+                (Some(l), _) => l,
+                (None, true) => {
+                    return Err(CaseError::key(
+                        file,
+                        "decohesion.effective_length",
+                        "missing; point runs need L_e = V/A (m, allowed range (0, inf))",
+                    ))
+                }
+                // MPM derives L_e from the particle size; a placeholder until then.
+                (None, false) => 1.0,
+            };
+            let parameters = DecohesionParameters {
+                normal_strength: d.normal_strength,
+                shear_strength: d.shear_strength,
+                opening_energy: d.opening_energy,
+                shear_energy: d.shear_energy,
+                effective_length,
+                jump_direction: match d.jump_direction.unwrap_or_default() {
+                    JumpDirectionKind::FixedMode => JumpDirection::FixedMode,
+                    JumpDirectionKind::Associated => JumpDirection::Associated,
+                },
+            };
+            parameters
+                .validate()
+                .map_err(|e| parameter_error(file, &e))?;
+            let trigger = match d.trigger {
+                TriggerKind::Prescribed => {
+                    let n = d.normal.expect("checked by check_ranges");
+                    Trigger::Prescribed(Vector3::new(n[0], n[1], n[2]).normalize())
+                }
+                TriggerKind::Bifurcation => {
+                    if material.model == ModelKind::Elastic {
+                        return Err(CaseError::key(file, "decohesion.trigger", "\"bifurcation\" needs a softening bulk (model = \"gtn\"); an elastic bulk never localizes. Use \"prescribed\""));
+                    }
+                    Trigger::Bifurcation {
+                        consistent: tangent == TangentChoice::Consistent,
+                        fixed_normal: None,
+                    }
+                }
+            };
+            Some(DecohesionSpec {
+                parameters,
+                trigger,
+            })
+        }
+    };
+    Ok(MaterialSpec { bulk, decohesion })
+}
+
+/// Wraps a bulk behaviour with decohesion when the case asks for it.
+struct WithDecohesion<V> {
+    decohesion: Option<DecohesionSpec>,
+    inner: V,
+}
+
+impl<V: BehaviourVisitor> BehaviourVisitor for WithDecohesion<V> {
+    type Output = Result<V::Output, ParameterError>;
+    fn visit<B: Behaviour + Clone + 'static>(self, bulk: B) -> Self::Output {
+        let Some(d) = self.decohesion else {
+            return Ok(self.inner.visit(bulk));
+        };
+        Ok(match d.trigger {
+            Trigger::Prescribed(normal) => self.inner.visit(Decohering::new(
+                bulk,
+                d.parameters,
+                PrescribedOnset { normal },
+            )?),
+            Trigger::Bifurcation {
+                consistent,
+                fixed_normal,
+            } => self.inner.visit(Decohering::new(
+                bulk,
+                d.parameters,
+                BifurcationOnset {
+                    use_consistent_tangent: consistent,
+                    fixed_normal,
+                },
+            )?),
+        })
     }
-    Ok(MaterialSpec {
-        bulk,
-        decohesion: decohesion.cloned(),
-    })
 }
 
 /// Calls `visitor` with the concrete behaviour of `spec`.
-pub fn dispatch<V: BehaviourVisitor>(spec: &MaterialSpec, visitor: V) -> V::Output {
+pub fn dispatch<V: BehaviourVisitor>(
+    spec: &MaterialSpec,
+    visitor: V,
+) -> Result<V::Output, ParameterError> {
+    let wrap = WithDecohesion {
+        decohesion: spec.decohesion,
+        inner: visitor,
+    };
     match &spec.bulk {
-        BulkModel::Elastic(e) => visitor.visit(Elastic::new(*e)),
+        BulkModel::Elastic(e) => wrap.visit(Elastic::new(*e)),
+        BulkModel::Gtn(p) => gtn::dispatch(*p, wrap)?,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameter_key_works() {
+        assert_eq!(parameter_key("young"), "material.young");
+        assert_eq!(
+            parameter_key("failure_porosity"),
+            "material.coalescence.failure_porosity"
+        );
+        assert_eq!(parameter_key("deviation"), "material.nucleation.deviation");
+        assert_eq!(parameter_key("opening_energy"), "decohesion.opening_energy");
     }
 }

@@ -105,7 +105,14 @@ pub struct PreparedPoint {
 /// Parses and validates a point case.
 pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
     let case: PointCase = case::parse_toml(file, text)?;
-    let spec = build::material_spec(file, &case.material, case.decohesion.as_ref())?;
+    let tangent = case.bifurcation.map(|b| b.tangent).unwrap_or_default();
+    let spec = build::material_spec(
+        file,
+        &case.material,
+        case.decohesion.as_ref(),
+        tangent,
+        true,
+    )?;
     let path = case.path.build(file)?;
     let settings = case.solver.settings(file)?;
     let checks = build_checks(file, &case.check, &formulas::known)?;
@@ -324,6 +331,7 @@ impl BehaviourVisitor for Simulate<'_> {
 /// Runs the prepared case along `path` (the case's own path, or a refined one).
 pub fn simulate(prep: &PreparedPoint, path: &LoadingPath) -> Result<PointResults, AppError> {
     build::dispatch(&prep.spec, Simulate { prep, path })
+        .map_err(|e| AppError::Case(build::parameter_error(&prep.file, &e)))?
 }
 
 /// Evaluates the case's checks on results.

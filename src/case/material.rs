@@ -202,8 +202,6 @@ pub struct DecohesionConfig {
     pub trigger: TriggerKind,
     /// Normal for `trigger = "prescribed"`.
     pub normal: Option<[f64; 3]>,
-    /// Mode for `trigger = "prescribed"` with the fixed-mode jump (default: the normal).
-    pub mode: Option<[f64; 3]>,
     /// Jump direction (default `fixed_mode`).
     pub jump_direction: Option<JumpDirectionKind>,
 }
@@ -239,10 +237,7 @@ impl DecohesionConfig {
             }
             _ => {}
         }
-        for (k, v) in [
-            ("decohesion.normal", self.normal),
-            ("decohesion.mode", self.mode),
-        ] {
+        for (k, v) in [("decohesion.normal", self.normal)] {
             if let Some(n) = v {
                 let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
                 if !(norm.is_finite() && norm > 0.0) {
