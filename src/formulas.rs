@@ -1,30 +1,43 @@
 //! Named closed-form references for `[[check]] formula = "..."`.
 //!
 //! Each formula computes the reference value of the check's quantity from the material and
-//! the row (time, strains, …) the check reads. The list, with equations and sources, is in
-//! `docs/cases.md`.
+//! the row (time, strains, …) the check reads; none of them calls the return map. Sources:
+//! theory B (GTN), D.3–D.5 (decohesion). The list is also in `docs/cases.md`.
 
 use crate::app::build::MaterialSpec;
 use crate::checks::Row;
+use crate::gtn::{closed_form, effective_porosity, GtnParameters};
 use crate::tensor;
 
-/// Names of every formula, with a one-line description (shown in docs and errors).
-pub const FORMULAS: &[(&str, &str)] = &[(
-    "elastic_stress",
-    "σ = C : ε of the row's strain (quantity s11…s12, mean_stress or von_mises)",
-)];
+/// Every formula with a one-line description.
+pub const FORMULAS: &[(&str, &str)] = &[
+    ("elastic_stress", "σ = C : ε of the row's strain (quantity s11…s12, mean_stress or von_mises)"),
+    ("gtn_hydrostatic_limit", "B.1: σ_m,lim = (2σ0/(3q2)) arccosh((1+q3 f0²)/(2 q1 f0)) (quantity mean_stress)"),
+    ("gtn_hydrostatic_path", "B.2: exact hydrostatic strain path at the row's e_v = tr ε (quantity mean_stress, porosity or matrix_plastic_strain)"),
+    ("gtn_pure_shear_plateau", "B.3: σ12 = σ0 sqrt(1 − 2 q1 f* + q3 f*²)/√3 at the row's porosity (quantity s12)"),
+    ("gtn_uniaxial_stress_yield", "B.4: first yield s of (s/σ0)² + 2 q1 f0 cosh(q2 s/(2σ0)) = 1 + q3 f0² (quantity s11)"),
+    ("gtn_uniaxial_stress", "B.4: RK4 (20,000 steps) of the uniaxial-stress ODE at the row's e11 (quantity s11 or porosity)"),
+    ("von_mises_uniaxial_stress", "J2 with linear hardening: σ = E e (elastic), (σ0 + H e)/(1 + H/E) beyond yield (quantity s11)"),
+    ("decohesion_opening_energy", "D.3: G_I (quantity decohesion_energy_per_area)"),
+    ("decohesion_shear_energy", "D.3: G_II (quantity decohesion_energy_per_area)"),
+    ("decohesion_uniaxial_strain", "D.5: σ11(e) of an elastic bulk with a mode-I crack normal to e1 (quantity s11)"),
+];
 
 /// True if `name` is a known formula.
 pub fn known(name: &str) -> bool {
     FORMULAS.iter().any(|(n, _)| *n == name)
 }
 
+fn get(row: &Row, key: &str) -> Result<f64, String> {
+    row.get(key)
+        .copied()
+        .ok_or_else(|| format!("the row has no `{key}`"))
+}
+
 fn strain_of(row: &Row) -> Result<tensor::Mandel, String> {
     let mut c = [0.0; 6];
     for (i, n) in tensor::COMPONENT_NAMES.iter().enumerate() {
-        c[i] = *row
-            .get(&format!("e{n}"))
-            .ok_or_else(|| format!("the row has no e{n}"))?;
+        c[i] = get(row, &format!("e{n}"))?;
     }
     Ok(tensor::from_components(c))
 }
@@ -44,10 +57,117 @@ pub fn stress_quantity(stress: &tensor::Mandel, quantity: &str) -> Result<f64, S
     }
 }
 
+fn gtn_of(spec: &MaterialSpec) -> Result<&GtnParameters, String> {
+    spec.gtn()
+        .ok_or_else(|| "needs model = \"gtn\"".to_string())
+}
+
+fn wrong(name: &str, quantity: &str) -> String {
+    format!("formula {name} has no value for quantity `{quantity}`")
+}
+
 /// Evaluates formula `name` for `quantity` on `row`.
 pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> Result<f64, String> {
     match name {
         "elastic_stress" => stress_quantity(&spec.elasticity().stress(&strain_of(row)?), quantity),
+        "gtn_hydrostatic_limit" => {
+            let p = gtn_of(spec)?;
+            let fs = effective_porosity(p, p.porosity);
+            Ok(closed_form::hydrostatic_limit_stress(
+                p.yield_stress,
+                p.q1,
+                p.q2,
+                p.q3,
+                fs,
+            ))
+        }
+        "gtn_hydrostatic_path" => {
+            let p = gtn_of(spec)?;
+            let ev = get(row, "e11")? + get(row, "e22")? + get(row, "e33")?;
+            let h = closed_form::hydrostatic_path(p, ev).map_err(|e| e.to_string())?;
+            match quantity {
+                "mean_stress" | "s11" | "s22" | "s33" => Ok(h.mean_stress),
+                "porosity" => Ok(h.porosity),
+                "matrix_plastic_strain" => Ok(h.matrix_plastic_strain),
+                q => Err(wrong(name, q)),
+            }
+        }
+        "gtn_pure_shear_plateau" => {
+            let p = gtn_of(spec)?;
+            let fs = effective_porosity(p, get(row, "porosity")?);
+            Ok(closed_form::pure_shear_plateau(
+                p.yield_stress,
+                p.q1,
+                p.q3,
+                fs,
+            ))
+        }
+        "gtn_uniaxial_stress_yield" => {
+            let p = gtn_of(spec)?;
+            Ok(closed_form::uniaxial_stress_yield(
+                p.yield_stress,
+                p.q1,
+                p.q2,
+                p.q3,
+                effective_porosity(p, p.porosity),
+            ))
+        }
+        "gtn_uniaxial_stress" => {
+            let p = gtn_of(spec)?;
+            let (s, f) = closed_form::uniaxial_stress_path(p, get(row, "e11")?, 20_000)
+                .map_err(|e| e.to_string())?;
+            match quantity {
+                "s11" | "von_mises" => Ok(s),
+                "porosity" => Ok(f),
+                q => Err(wrong(name, q)),
+            }
+        }
+        "von_mises_uniaxial_stress" => {
+            let p = gtn_of(spec)?;
+            if p.porosity != 0.0 || p.nucleation.is_some() {
+                return Err("needs porosity = 0 and no nucleation (von Mises)".into());
+            }
+            let (e, h, s0) = (p.elasticity.young(), p.hardening_modulus, p.yield_stress);
+            let eps = get(row, "e11")?;
+            let s = if (e * eps).abs() <= s0 {
+                e * eps
+            } else {
+                eps.signum() * (s0 + h * eps.abs()) / (1.0 + h / e)
+            };
+            Ok(s)
+        }
+        "decohesion_opening_energy" | "decohesion_shear_energy" => {
+            let d = spec.decohesion.ok_or("needs [decohesion]")?;
+            Ok(if name == "decohesion_opening_energy" {
+                d.parameters.opening_energy
+            } else {
+                d.parameters.shear_energy
+            })
+        }
+        "decohesion_uniaxial_strain" => {
+            let d = spec.decohesion.ok_or("needs [decohesion]")?;
+            let el = spec.elasticity();
+            let (m, tn0, le) = (
+                el.p_wave(),
+                d.parameters.normal_strength,
+                d.parameters.effective_length,
+            );
+            let sm = tn0 / (2.0 * d.parameters.opening_energy);
+            let e = get(row, "e11")?;
+            let (e0, ef) = (tn0 / m, 1.0 / (sm * le));
+            let s11 = if e <= e0 {
+                m * e
+            } else if e <= ef {
+                tn0 * (1.0 - sm * le * e) / (1.0 - sm * le * tn0 / m)
+            } else {
+                0.0
+            };
+            match quantity {
+                "s11" => Ok(s11),
+                "s22" | "s33" => Ok(el.lame() / m * s11),
+                q => Err(wrong(name, q)),
+            }
+        }
         other => Err(format!("unknown formula {other}")),
     }
 }

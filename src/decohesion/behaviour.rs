@@ -517,6 +517,14 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         }
     }
 
+    fn crack_observables(&self, state: &Self::State) -> Option<crate::material::CrackObservables> {
+        Some(crate::material::CrackObservables {
+            opening: state.opening(),
+            sliding: state.sliding(),
+            effective_traction: state.effective_traction(),
+        })
+    }
+
     fn effects(&self) -> Vec<&'static str> {
         let mut e = self.bulk.effects();
         e.push("decohesion");

@@ -10,6 +10,7 @@ use super::ledger::EnergyLedger;
 use super::mixed::{solve_step, SolverSettings, StepFailure};
 use super::path::LoadingPath;
 use super::probe::StepProbe;
+use crate::error::MaterialError;
 use crate::material::{Behaviour, CrackObservables};
 use crate::tensor::Mandel;
 
@@ -154,6 +155,12 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                 cur.state = sol.update.state;
                 Ok(sample)
             }
+            // Cutting the step cannot cure bad parameters or a local snap-back.
+            Err(
+                failure @ StepFailure::Material(
+                    MaterialError::SnapBack { .. } | MaterialError::Parameter(_),
+                ),
+            ) => Err((failure, depth)),
             Err(failure) if depth >= self.settings.max_cuts => Err((failure, depth)),
             Err(_) => {
                 let mid = cur.time + 0.5 * dt;
