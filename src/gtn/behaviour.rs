@@ -391,7 +391,12 @@ where
                 stress,
                 plastic_strain: state.plastic_strain + dep,
                 matrix_plastic_strain: pl.em,
-                porosity: pl.f.max(0.0),
+                // compacted below 1e-100 the voids are closed: von Mises from here on
+                porosity: if pl.f < return_map::CLOSED_POROSITY {
+                    0.0
+                } else {
+                    pl.f
+                },
                 failed: false,
             },
             consistent_tangent,

@@ -163,23 +163,36 @@ pub fn hydrostatic_path(
             + sign * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
                 / k
     };
-    let (mut lo, mut hi) = if volumetric_strain > 0.0 {
-        (f0, fu)
+    if volumetric_strain > 0.0 {
+        let (mut lo, mut hi) = (f0, fu);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if ev_of(mid) < volumetric_strain {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hydrostatic_path_at_porosity(params, 0.5 * (lo + hi))
     } else {
-        (0.0, f0)
-    };
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
+        // compaction drives f towards 0 exponentially: bisect on ln f
+        let (mut lo, mut hi) = ((1e-300_f64).ln(), f0.ln());
+        for _ in 0..300 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if ev_of(mid.exp()) < volumetric_strain {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
-        if ev_of(mid) < volumetric_strain {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+        hydrostatic_path_at_porosity(params, (0.5 * (lo + hi)).exp())
     }
-    hydrostatic_path_at_porosity(params, 0.5 * (lo + hi))
 }
 
 /// Closed-form ε_M along the Gurson (q1 = q2 = q3 = 1) hydrostatic path (theory B.2).

@@ -214,11 +214,23 @@ where
     N: NucleationLaw,
 {
     let sys = Reduced::new(model, trial, sy, nucleated);
+    if let Some(closed) = closed_voids(&sys, false) {
+        return Ok(closed);
+    }
     let mut outcome = sys.newton(0.0, 0.0);
     if outcome.is_err() {
         match bracket_reduced(&sys) {
             Some((dev, deq)) => outcome = sys.newton(dev, deq),
-            None => return Ok(Return::Failed { em: trial.em }),
+            // no root below the f* cap: tension has opened the voids to failure
+            None if trial.sm > 0.0 => return Ok(Return::Failed { em: trial.em }),
+            // no root with f* > 0 in compression: the voids close within the step
+            None => {
+                return closed_voids(&sys, true).ok_or(MaterialError::NotConverged {
+                    solver: "gtn return map (2x2 bracket)",
+                    iterations: MAX_ITERATIONS,
+                    residual: f64::NAN,
+                })
+            }
         }
     }
     let (dev, deq, e) = match outcome {
@@ -290,6 +302,8 @@ struct Reduced<'a, C: CoalescenceLaw> {
     pinned: bool,
     deq_max: f64,
     dev_cap: f64,
+    dev_lo: f64,
+    dev_hi: f64,
 }
 
 impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
@@ -308,6 +322,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             pinned: trial.q == 0.0,
             deq_max: trial.q / (3.0 * model.shear),
             dev_cap: volumetric_of_porosity(update, trial.f, nucleated, model.cap_porosity),
+            dev_lo: (trial.sm / model.bulk).min(0.0),
+            dev_hi: (trial.sm / model.bulk).max(0.0),
         }
     }
 
@@ -382,6 +398,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                     );
                 }
                 dn = dn.min(self.dev_cap);
+                // normality: Δε_v has the sign of σ_m,n+1, which has the sign of σ_m,tr
+                dn = dn.clamp(self.dev_lo, self.dev_hi);
                 let en = self.eval(dn, qn);
                 if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
                     dev = dn;
@@ -490,7 +508,7 @@ fn bracket_reduced<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<(f64, f64)
     while phi(hi).0 > 0.0 {
         lo = hi;
         hi *= 10.0;
-        if hi > 1e40 {
+        if hi > 1e300 {
             return None;
         }
     }
@@ -537,6 +555,8 @@ where
     let f_nucl_n = model.nucleation.primitive(trial.em);
     // Δε_v is bounded below only to keep e^{−Δε_v} finite; R4 and f ≥ 0 bind long before.
     let dev_min = -50.0;
+    let dev_lo = (trial.sm / k).min(0.0);
+    let dev_hi = (trial.sm / k).max(0.0);
 
     struct Eval {
         r: Vector4<f64>,
@@ -627,61 +647,86 @@ where
     };
     let converged = |e: &Eval, tol: f64| -> bool { (0..4).all(|i| e.r[i].abs() <= tol * e.m[i]) };
 
+    let newton = |y0: Vector4<f64>| -> Result<(Vector4<f64>, Eval), (Vector4<f64>, Eval)> {
+        let mut y = y0;
+        let mut e = eval(&y);
+        let mut iterations = 0;
+        let mut ok = converged(&e, TOLERANCE);
+        while !ok && iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let Some(step) = e.j.lu().solve(&(-e.r)) else {
+                break;
+            };
+            let r_old = e.r.norm();
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                let mut yn = y + alpha * step;
+                // normality: Δε_v has the sign of σ_m,n+1, which has the sign of σ_m,tr
+                yn[0] = yn[0].max(dev_min).clamp(dev_lo, dev_hi);
+                yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
+                yn[2] = yn[2].clamp(trial.em, em_max);
+                if yn[3] < POROSITY_FLOOR_FRACTION * y[3] {
+                    yn[3] = POROSITY_FLOOR_FRACTION * y[3];
+                }
+                yn[3] = yn[3].min(model.cap_porosity);
+                let en = eval(&yn);
+                if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
+                    y = yn;
+                    e = en;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+            ok = converged(&e, TOLERANCE);
+        }
+        if ok || converged(&e, STALL_TOLERANCE) {
+            Ok((y, e))
+        } else {
+            Err((y, e))
+        }
+    };
+
     // Predictor: the reduced 2×2 return at σ_y(ε_M,n) without nucleation, which is robust for
     // any trial state; the full Newton then only corrects for hardening and nucleation.
     let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
-    let mut y = Vector4::new(0.0, 0.0, trial.em, trial.f);
-    if let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy_n, 0.0, false) {
+    let mut y0 = Vector4::new(0.0, 0.0, trial.em, trial.f);
+    let predictor = solve_reduced(model, trial, sy_n, 0.0, false);
+    if let Ok(Return::Plastic(pr)) = predictor {
+        if pr.f == 0.0 && trial.sm < 0.0 {
+            // the voids close within the step
+            return Ok(Return::Plastic(closed_full(model, trial, pr.dev, want_sensitivity)));
+        }
         let em = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy_n)).min(em_max);
         let f = (pr.f + model.nucleation.primitive(em) - f_nucl_n).clamp(0.0, model.cap_porosity);
-        y = Vector4::new(pr.dev, pr.deq, em, f);
+        y0 = Vector4::new(pr.dev, pr.deq, em, f);
     }
-    let mut e = eval(&y);
-    let mut iterations = 0;
-    let mut ok = converged(&e, TOLERANCE);
-    while !ok && iterations < MAX_ITERATIONS {
-        iterations += 1;
-        let Some(step) = e.j.lu().solve(&(-e.r)) else {
-            break;
-        };
-        let r_old = e.r.norm();
-        let mut alpha = 1.0;
-        let mut accepted = false;
-        for _ in 0..40 {
-            let mut yn = y + alpha * step;
-            yn[0] = yn[0].max(dev_min);
-            yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
-            yn[2] = yn[2].clamp(trial.em, em_max);
-            if yn[3] < POROSITY_FLOOR_FRACTION * y[3] {
-                yn[3] = POROSITY_FLOOR_FRACTION * y[3];
+    let mut outcome = newton(y0);
+    if outcome.is_err() {
+        // Fallback: Picard iteration on (σ_y, ΔF) around the robust reduced solve, then Newton.
+        if let Some(y1) = picard(model, trial, em_max) {
+            outcome = newton(y1);
+        }
+    }
+    let (y, e) = match outcome {
+        Ok(v) => v,
+        Err((y, e)) => {
+            let at_cap = e.fs >= FAILED_FS_FRACTION * model.cap_effective;
+            let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
+            if at_cap || at_softening_bound {
+                return Ok(Return::Failed { em: y[2] });
             }
-            yn[3] = yn[3].min(model.cap_porosity);
-            let en = eval(&yn);
-            if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
-                y = yn;
-                e = en;
-                accepted = true;
-                break;
-            }
-            alpha *= 0.5;
+            return Err(MaterialError::NotConverged {
+                solver: "gtn return map (4x4)",
+                iterations: MAX_ITERATIONS,
+                residual: e.r.amax(),
+            });
         }
-        if !accepted {
-            break;
-        }
-        ok = converged(&e, TOLERANCE);
-    }
-    if !ok && !converged(&e, STALL_TOLERANCE) {
-        let at_cap = e.fs >= FAILED_FS_FRACTION * model.cap_effective;
-        let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
-        if at_cap || at_softening_bound {
-            return Ok(Return::Failed { em: y[2] });
-        }
-        return Err(MaterialError::NotConverged {
-            solver: "gtn return map (4x4)",
-            iterations,
-            residual: e.r.amax(),
-        });
-    }
+    };
     let sensitivity = if want_sensitivity {
         let s = e.j.lu().solve(&(-e.b)).ok_or(MaterialError::NonFinite(
             "gtn consistent tangent (singular 4x4 Jacobian)",
@@ -702,6 +747,166 @@ where
         kappa: e.kappa,
         sensitivity,
     }))
+}
+
+/// Porosity below which compacted voids count as closed (f is then set to 0 exactly).
+///
+/// The exact compressive solution has f > 0 for any finite step, but f decays like
+/// exp(−3 q2 |σ_m|/(2σ_y)); at 1e-100 the voids hold less than a googolth of the volume and the
+/// hydrostatic limit (≈ 150 σ_y) would soon underflow f.
+pub(crate) const CLOSED_POROSITY: f64 = 1e-100;
+
+/// The closed-void branch of compaction (no hardening, no nucleation): when even f = 1e-100
+/// cannot bring the trial mean stress onto the surface, the voids close completely within the
+/// step and the rest of the step is von Mises.
+///
+/// ```text
+/// |σ_m,tr − K Δε_v,c| > σ_m,lim(1e-100),  Δε_v,c = Δε_v(f = 0)  ⇒  f = 0, σ_m = σ_m,tr − K Δε_v,c,
+/// Δε_q = max(0, (q_tr − σ_y)/(3G)),   Δε_M = (σ_m Δε_v,c + q Δε_q)/σ_y
+/// ```
+///
+/// `force` skips the test (used when the bracketing solve finds no root in compression).
+/// `sy` and `nucleated` are the frozen flow stress and nucleated fraction of the reduced solve.
+fn closed_voids<C: CoalescenceLaw>(
+    sys: &Reduced<'_, C>,
+    force: bool,
+) -> Option<Return> {
+    let trial = &sys.trial;
+    if trial.sm >= 0.0 {
+        return None;
+    }
+    let [q1, q2, q3] = sys.q;
+    let update = sys.update;
+    let sy = sys.sy;
+    if !force {
+        let dev_limit = volumetric_of_porosity(update, trial.f, sys.nucleated, CLOSED_POROSITY);
+        let (fs_limit, _) = sys.coalescence.effective(CLOSED_POROSITY);
+        let sm_limit = trial.sm - sys.k * dev_limit;
+        let t = YieldTerms::new(q1, q2, q3, sm_limit, 0.0, sy, fs_limit);
+        if t.r_phi <= 0.0 {
+            return None;
+        }
+    }
+    let model_bulk = sys.k;
+    let model_shear = sys.g;
+    let dev = volumetric_of_porosity(update, trial.f, sys.nucleated, 0.0);
+    let sm = trial.sm - model_bulk * dev;
+    let three_g = 3.0 * model_shear;
+    let deq = ((trial.q - sy) / three_g).max(0.0);
+    let q = trial.q - three_g * deq;
+    let (fs, kappa) = sys.coalescence.effective(0.0);
+    Some(Return::Plastic(Plastic {
+        dev,
+        deq,
+        em: trial.em + (sm * dev + q * deq) / sy,
+        f: 0.0,
+        sm,
+        q,
+        sy,
+        fs,
+        kappa,
+        sensitivity: Some([[0.0, 0.0], [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }]]),
+    }))
+}
+
+/// The closed-void branch with hardening (see [`closed_voids`]): the voids close within the
+/// step (Δε_v,c fixed); nucleation is suppressed in such a step (its voids would be closed by
+/// the same compression); the rest is von Mises with linear hardening, R3 at f = 0:
+///
+/// ```text
+/// W_v = σ_m Δε_v,c,  Δε_M σ_y(ε_M,n + Δε_M) = W_v + q Δε_q,
+/// plastic: q = σ_y,n + H Δε_M,  Δε_q = (q_tr − q)/(3G);   elastic deviator: Δε_q = 0
+/// ```
+fn closed_full<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, dev: f64, want: bool) -> Plastic
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    let p = &model.params;
+    let h = model.hardening.modulus();
+    let three_g = 3.0 * model.shear;
+    let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
+    let sm = trial.sm - model.bulk * dev;
+    let wv = sm * dev;
+    // deviator elastic: Δ (σ_y,n + H Δ) = W_v
+    let disc = (sy_n * sy_n + 4.0 * h * wv).max(0.0);
+    let mut d = 2.0 * wv / (sy_n + disc.sqrt());
+    let (mut deq, mut sens) = (0.0, [[0.0, 0.0], [0.0, 0.0]]);
+    if trial.q > sy_n + h * d {
+        // plastic deviator: g(Δ) = Δ − W_v/(σ_y,n + HΔ) − (q_tr − σ_y,n − HΔ)/(3G) = 0
+        for _ in 0..50 {
+            let q = sy_n + h * d;
+            let g = d - wv / q - (trial.q - q) / three_g;
+            let dg = 1.0 + wv * h / (q * q) + h / three_g;
+            let step = g / dg;
+            d -= step;
+            if step.abs() <= 1e-15 * d.abs() {
+                break;
+            }
+        }
+        let q = sy_n + h * d;
+        deq = (trial.q - q) / three_g;
+        let dg = 1.0 + wv * h / (q * q) + h / three_g;
+        let dd_dq = 1.0 / (three_g * dg);
+        let dd_dsm = dev / (q * dg);
+        sens = [
+            [0.0, 0.0],
+            [-h * dd_dsm / three_g, (1.0 - h * dd_dq) / three_g],
+        ];
+    }
+    let em = trial.em + d;
+    let sy = model.hardening.flow_stress(p.yield_stress, em);
+    let (fs, kappa) = model.coalescence.effective(0.0);
+    Plastic {
+        dev,
+        deq,
+        em,
+        f: 0.0,
+        sm,
+        q: trial.q - three_g * deq,
+        sy,
+        fs,
+        kappa,
+        sensitivity: want.then_some(sens),
+    }
+}
+
+/// Fixed-point start for the full system: alternate the reduced 2×2 return at frozen
+/// (σ_y, ΔF) with the updates of ε_M (R3) and of the nucleated fraction.
+///
+/// ```text
+/// (Δε_v, Δε_q, f)_k = reduced(σ_y(ε_M,k), ΔF_k),   ε_M,k+1 = ε_M,n + W_k/((1 − f_k) σ_y(ε_M,k))
+/// ΔF = F(ε_M) − F(ε_M,n) (exponential)  or  A(ε_M)(ε_M − ε_M,n) (backward Euler)
+/// ```
+fn picard<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, em_max: f64) -> Option<Vector4<f64>>
+where
+    H: HardeningLaw,
+    C: CoalescenceLaw,
+    N: NucleationLaw,
+{
+    let p = &model.params;
+    let mut em = trial.em;
+    for _ in 0..200 {
+        let sy = model.hardening.flow_stress(p.yield_stress, em);
+        let nucleated = match p.porosity_update {
+            PorosityUpdate::Exponential => {
+                model.nucleation.primitive(em) - model.nucleation.primitive(trial.em)
+            }
+            PorosityUpdate::BackwardEuler => model.nucleation.rate(em) * (em - trial.em),
+        };
+        let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
+            return None;
+        };
+        let next = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy)).min(em_max);
+        // damped to tame strongly coupled nucleation
+        let em_new = 0.5 * (em + next);
+        if (em_new - em).abs() <= 1e-13 * (1.0 + em.abs()) {
+            return Some(Vector4::new(pr.dev, pr.deq, em_new, pr.f));
+        }
+        em = em_new;
+    }
+    None
 }
 
 /// Von Mises radial return, the exact f ≡ 0 branch (theory B.7).

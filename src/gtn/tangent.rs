@@ -32,6 +32,9 @@ pub(crate) fn consistent_tangent(
     let (k, g) = (bulk, shear);
     let r = if q_tr > 0.0 {
         pl.deq / q_tr
+    } else if pl.fs <= 0.0 {
+        // closed voids at q_tr = 0: the deviatoric response is elastic
+        0.0
     } else {
         let x = 1.5 * q2 * pl.sm / pl.sy;
         let sy2_phi_m = 3.0 * q1 * q2 * pl.fs * x.sinh() * pl.sy;
@@ -73,6 +76,10 @@ pub(crate) fn continuum_tangent<N: NucleationLaw>(
 ) -> Result<Mandel4, MaterialError> {
     let [q1, q2, q3] = q;
     let (k, g) = (bulk, shear);
+    if pl.fs <= 0.0 && pl.deq <= 0.0 {
+        // voids closed within the step and the deviator inside von Mises: elastic from here
+        return Ok(*stiffness);
+    }
     let t = YieldTerms::new(q1, q2, q3, pl.sm, pl.q, pl.sy, pl.fs);
     let dl = t.d_ln_s(q2, pl.sy);
     let phi_q = dl[1];

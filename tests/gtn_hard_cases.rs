@@ -1,0 +1,331 @@
+//! Goal: the GTN kernel stays numerically stable on the hard cases of issue 7 §2 — giant single
+//! steps, shock-level trial stresses (100 GPa on a 207 MPa matrix), void closure under
+//! compression, porosity driven through coalescence to failure and beyond, cyclic loading,
+//! and the degenerate values f = 1e-12, f = 0, q = 0, σ_m = 0. Each ends without NaN/inf,
+//! with f ∈ [0, 1) and Φ ≤ 1e-8 after a return; where an answer is known (theory B.1/B.2,
+//! the documented post-failure law) it is reached.
+//! References: theory A.4 (safeguards), A.5 (special cases), B.1, B.2; `gtn::behaviour` docs.
+
+use voidlab::elasticity::IsotropicElasticity;
+use voidlab::gtn::closed_form::{hydrostatic_limit_stress, hydrostatic_path};
+use voidlab::gtn::*;
+use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest};
+use voidlab::tensor::{self, Mandel};
+
+fn steel() -> GtnParameters {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        0.01,
+    );
+    p.q1 = 1.5;
+    p.q3 = 2.25;
+    p
+}
+
+fn all_effects() -> GtnParameters {
+    let mut p = steel();
+    p.hardening_modulus = 1e9;
+    p.coalescence = Some(Coalescence {
+        critical_porosity: 0.05,
+        failure_porosity: 0.2,
+    });
+    p.nucleation = Some(Nucleation {
+        volume_fraction: 0.04,
+        mean_strain: 0.1,
+        deviation: 0.05,
+    });
+    p
+}
+
+/// The invariants every returned state must satisfy.
+fn check_state(p: &GtnParameters, s: &GtnState, what: &str) {
+    assert!(s.stress.iter().all(|v| v.is_finite()), "{what}: stress {s:?}");
+    assert!(s.plastic_strain.iter().all(|v| v.is_finite()), "{what}");
+    assert!(s.matrix_plastic_strain.is_finite(), "{what}");
+    assert!((0.0..1.0).contains(&s.porosity), "{what}: f = {}", s.porosity);
+    if !s.failed {
+        let phi = yield_function(p, s);
+        assert!(phi <= 1e-8, "{what}: Φ = {phi:e}");
+    }
+}
+
+/// Applies a list of increments to a fresh point of every instantiation `dispatch` picks.
+struct Run(Vec<Mandel>);
+impl BehaviourVisitor for Run {
+    type Output = Vec<GtnState>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Vec<GtnState> {
+        let mut s = b.initial_state();
+        let mut out = Vec::new();
+        for de in &self.0 {
+            let u = b.update(&s, de, TangentRequest::BOTH).unwrap();
+            assert!(u.plastic_dissipation.is_finite());
+            for d in [u.consistent_tangent, u.continuum_tangent].into_iter().flatten() {
+                assert!(d.iter().all(|v| v.is_finite()));
+            }
+            s = u.state;
+            // the generic visitor only sees B::State; round-trip through Debug-free accessors
+            out.push(GtnState {
+                stress: b.stress(&s),
+                plastic_strain: Mandel::zeros(),
+                matrix_plastic_strain: b.matrix_plastic_strain(&s),
+                porosity: b.porosity(&s),
+                failed: b.failed(&s),
+            });
+        }
+        out
+    }
+}
+
+fn run(p: GtnParameters, incs: Vec<Mandel>) -> Vec<GtnState> {
+    dispatch(p, Run(incs)).unwrap()
+}
+
+#[test]
+fn giant_single_steps_work() {
+    let uniaxial = tensor::from_components([0.10, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let hydro = tensor::identity() * (0.20 / 3.0);
+    for p in [steel(), all_effects()] {
+        for de in [uniaxial, hydro, -uniaxial, -hydro] {
+            let s = run(p, vec![de]);
+            check_state(&p, &s[0], "giant step");
+        }
+    }
+    // one hydrostatic step of 20 % lands exactly on the B.2 path (exponential update)
+    let p = steel();
+    let s = run(p, vec![hydro])[0];
+    let exact = hydrostatic_path(&p, 0.20).unwrap();
+    assert!((s.porosity - exact.porosity).abs() <= 1e-12 * exact.porosity);
+    assert!((tensor::mean(&s.stress) - exact.mean_stress).abs() <= 1e-11 * exact.mean_stress);
+}
+
+#[test]
+fn shock_trial_stress_works() {
+    // a trial mean stress of ±100 GPa on a 207 MPa matrix (x ≈ 725: cosh overflows in f64)
+    let k = steel().elasticity.bulk();
+    let de = tensor::identity() * (1.0e11 / k / 3.0);
+    let x = 1.5 * 1.0e11 / 2.07e8;
+    assert!(f64::cosh(x).is_infinite());
+    for p in [steel(), all_effects()] {
+        for sign in [1.0, -1.0] {
+            let s = run(p, vec![de * sign])[0];
+            check_state(&p, &s, "shock");
+        }
+        // with shear on top (uniaxial strain, as in the flyer plate)
+        let ue = tensor::from_components([1.0e11 / p.elasticity.p_wave(), 0.0, 0.0, 0.0, 0.0, 0.0]);
+        for sign in [1.0, -1.0] {
+            let s = run(p, vec![ue * sign])[0];
+            check_state(&p, &s, "shock uniaxial strain");
+        }
+    }
+    // compressive shock on the plain model: the exact solution has f below 1e-300, so the voids
+    // close within the step (f = 0, Δε_v = ln(1 − f0)) and the remaining strain is elastic
+    let p = steel();
+    let s = run(p, vec![-de])[0];
+    assert_eq!(s.porosity, 0.0);
+    let expect = -1.0e11 - k * (1.0 - p.porosity).ln();
+    assert!((tensor::mean(&s.stress) - expect).abs() <= 1e-12 * expect.abs());
+    assert!(tensor::von_mises(&s.stress) <= 1e-12 * expect.abs());
+}
+
+#[test]
+fn compaction_never_goes_negative_works() {
+    // hydrostatic compression in steps until the voids are practically closed
+    let p = steel();
+    let de = tensor::identity() * (-0.01 / 3.0);
+    let states = run(p, vec![de; 100]);
+    let mut last = p.porosity;
+    for (i, s) in states.iter().enumerate() {
+        check_state(&p, s, "compaction");
+        assert!(s.porosity <= last && s.porosity >= 0.0, "monotone closure");
+        last = s.porosity;
+        // on the exact compressive branch of B.2 until the voids count as closed (f < 1e-100)
+        let exact = hydrostatic_path(&p, -0.01 * (i + 1) as f64).unwrap();
+        if exact.porosity > 1e-90 && s.porosity > 0.0 {
+            assert!((s.porosity - exact.porosity).abs() <= 1e-9 * exact.porosity, "step {i}");
+        } else if exact.porosity < 1e-100 {
+            assert_eq!(s.porosity, 0.0, "closed voids at step {i}");
+        }
+    }
+    assert_eq!(last, 0.0, "voids closed");
+    // with all effects and huge compressive steps (nucleation only grows f; it stays ≥ 0)
+    let p = all_effects();
+    for s in run(p, vec![tensor::identity() * -0.1; 20]) {
+        check_state(&p, &s, "compaction, all effects");
+    }
+}
+
+#[test]
+fn coalescence_to_failure_and_beyond_works() {
+    let mut p = steel();
+    p.coalescence = Some(Coalescence {
+        critical_porosity: 0.05,
+        failure_porosity: 0.15,
+    });
+    let de = tensor::identity() * (0.004 / 3.0);
+    struct V(Vec<Mandel>);
+    impl BehaviourVisitor for V {
+        type Output = (Vec<(GtnState, f64)>, f64);
+        fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Self::Output {
+            let mut s = b.initial_state();
+            let mut out = Vec::new();
+            for de in &self.0 {
+                let u = b.update(&s, de, TangentRequest::BOTH).unwrap();
+                s = u.state;
+                out.push((
+                    GtnState {
+                        stress: b.stress(&s),
+                        plastic_strain: Mandel::zeros(),
+                        matrix_plastic_strain: b.matrix_plastic_strain(&s),
+                        porosity: b.porosity(&s),
+                        failed: b.failed(&s),
+                    },
+                    u.plastic_dissipation,
+                ));
+            }
+            (out, b.elasticity().bulk())
+        }
+    }
+    // tension to failure, further tension, then compression: open gap closes, then K θ
+    let mut incs = vec![de; 60];
+    incs.extend(vec![-de; 30]);
+    let (states, k) = dispatch(p, V(incs)).unwrap();
+    let first_failed = states.iter().position(|(s, _)| s.failed).expect("fails");
+    eprintln!("coalescence: failed at step {first_failed}");
+    let f_fail = Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(p)
+        .unwrap()
+        .failure_porosity();
+    let fu = ultimate_porosity(1.5, 2.25);
+    assert!((effective_porosity(&p, f_fail) - FAILURE_FRACTION * fu).abs() < 1e-14);
+    for (i, (s, d)) in states.iter().enumerate() {
+        check_state(&p, s, "coalescence");
+        // σ:Δε_p of closed rubble is 0 up to the rounding of Δε_p (~1e-17 × 1e8 Pa)
+        assert!(*d >= -1e-6, "dissipation {d}");
+        if i < first_failed {
+            assert!(!s.failed);
+            assert!(s.porosity < f_fail);
+        } else {
+            assert!(s.failed, "failure is permanent");
+        }
+    }
+    // stress zero in tension after failure, and while the gap closes under compression
+    let opening_at = |i: usize| ((1.0 - f_fail) / (1.0 - states[i].0.porosity)).ln();
+    assert!(first_failed < 50, "failure at step {first_failed}");
+    for (s, _) in &states[first_failed..60] {
+        assert_eq!(s.stress, Mandel::zeros());
+    }
+    let gap = opening_at(59);
+    assert!((gap - (59 - first_failed) as f64 * 0.004).abs() < 1e-12);
+    for (j, (s, _)) in states[60..].iter().enumerate() {
+        let theta = gap - (j + 1) as f64 * 0.004;
+        if theta >= 0.0 {
+            assert_eq!(s.stress, Mandel::zeros());
+            assert!((opening_at(60 + j) - theta).abs() < 1e-12);
+        } else {
+            // closed rubble: hydrostatic elastic compression K θ, no shear
+            let expect = k * theta * tensor::identity();
+            assert!((s.stress - expect).amax() <= 1e-9 * expect.amax());
+            assert_eq!(s.porosity, f_fail);
+        }
+    }
+    assert!(tensor::mean(&states.last().unwrap().0.stress) < 0.0);
+    // a shear increment on failed rubble carries no shear stress
+    let b = Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(p).unwrap();
+    let failed = GtnState {
+        failed: true,
+        porosity: f_fail,
+        ..b.initial_state()
+    };
+    let u = b
+        .update(&failed, &tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 0.01]), TangentRequest::BOTH)
+        .unwrap();
+    assert_eq!(u.state.stress, Mandel::zeros());
+    assert_eq!(u.consistent_tangent.unwrap(), nalgebra::Matrix6::zeros());
+}
+
+#[test]
+fn cyclic_tension_compression_works() {
+    for p in [steel(), all_effects()] {
+        let mut incs = Vec::new();
+        let d = tensor::from_components([2e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        for _ in 0..4 {
+            incs.extend(vec![d; 50]);
+            incs.extend(vec![-d; 100]);
+            incs.extend(vec![d; 50]);
+        }
+        let states = run(p, incs);
+        for s in &states {
+            check_state(&p, s, "cyclic");
+        }
+        // compression closes what tension opened: the porosity oscillates, never negative
+        let fmax = states.iter().map(|s| s.porosity).fold(0.0, f64::max);
+        let fmin = states.iter().map(|s| s.porosity).fold(1.0, f64::min);
+        eprintln!("cyclic: f in [{fmin}, {fmax}]");
+        assert!(fmax > p.porosity && fmin > 0.0);
+        if p.nucleation.is_none() {
+            assert!(fmin < p.porosity, "compression closes voids");
+        }
+    }
+}
+
+#[test]
+fn degenerate_values_work() {
+    let shear = tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 5e-3]);
+    let hydro = tensor::identity() * 2e-3;
+    let mixed = tensor::from_components([5e-3, 1e-3, 0.0, 0.0, 1e-3, 0.0]);
+    for f0 in [1e-12, 0.0] {
+        let mut p = steel();
+        p.porosity = f0;
+        for de in [shear, hydro, mixed, -hydro] {
+            for s in run(p, vec![de; 5]) {
+                check_state(&p, &s, "small porosity");
+                if f0 == 0.0 {
+                    assert_eq!(s.porosity, 0.0, "f = 0 stays 0 without nucleation");
+                }
+            }
+        }
+        // hydrostatic tension on f = 1e-12: the limit stress is finite and reached
+        if f0 > 0.0 {
+            let big = tensor::identity() * 0.02;
+            let s = run(p, vec![big])[0];
+            let lim = hydrostatic_limit_stress(p.yield_stress, 1.5, 1.0, 2.25, s.porosity);
+            assert!((tensor::mean(&s.stress) - lim).abs() <= 1e-10 * lim);
+        }
+    }
+    // q exactly 0: the trial deviator of an isotropic increment from a hydrostatic state
+    let p = steel();
+    let s = run(p, vec![tensor::identity() * 0.0025; 4]);
+    for st in &s {
+        check_state(&p, st, "q = 0");
+        assert!(tensor::von_mises(&st.stress) <= 1e-6);
+    }
+    // σ_m exactly 0: pure shear keeps σ_m = 0 and f unchanged (theory A.5)
+    for st in run(p, vec![shear; 5]) {
+        check_state(&p, &st, "σ_m = 0");
+        assert_eq!(st.porosity, p.porosity);
+    }
+    // nucleation from f0 = 0 (the general 4×4 branch, not the von Mises shortcut)
+    let mut p = all_effects();
+    p.porosity = 0.0;
+    let states = run(p, vec![tensor::from_components([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]); 20]);
+    for s in &states {
+        check_state(&p, s, "nucleation from 0");
+    }
+    assert!(states.last().unwrap().porosity > 0.0);
+}
+
+#[test]
+fn hard_cases_handle_errors() {
+    let b = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(steel()).unwrap();
+    let s = b.initial_state();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let de = tensor::from_components([bad, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(b.update(&s, &de, TangentRequest::BOTH).is_err());
+    }
+    let mut bad_state = s;
+    bad_state.stress[2] = f64::NAN;
+    assert!(b.update(&bad_state, &Mandel::zeros(), TangentRequest::NONE).is_err());
+    let mut bad_state = s;
+    bad_state.porosity = -0.1;
+    assert!(b.update(&bad_state, &Mandel::zeros(), TangentRequest::NONE).is_err());
+}
