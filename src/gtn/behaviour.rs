@@ -197,8 +197,11 @@ where
     /// The step that fails a point: stress released, the elastic energy it held dissipated.
     ///
     /// ```text
-    /// σ_{n+1} = 0,  Δε_p = Δε + C⁻¹σ_n,  D_inc = ½ σ_n:Δε + ½ σ_n:C⁻¹:σ_n   (energy balance)
+    /// σ_{n+1} = 0,  Δε_p = Δε + C⁻¹σ_n,  D_inc = max(0, ½ σ_n:Δε + ½ σ_n:C⁻¹:σ_n)
     /// ```
+    /// D_inc closes the energy balance of the step with the trapezoidal external work; it is
+    /// clamped at 0 (second law) in the rare case of a failing increment that does more
+    /// negative work than the stored energy, which then shows as a ledger residual.
     fn fail(&self, state: &GtnState, de: &Mandel, em: f64) -> Update<GtnState> {
         let el = &self.params.elasticity;
         let released = el.stored_energy(&state.stress);
@@ -212,7 +215,7 @@ where
             },
             consistent_tangent: None,
             continuum_tangent: None,
-            plastic_dissipation: 0.5 * state.stress.dot(de) + released,
+            plastic_dissipation: (0.5 * state.stress.dot(de) + released).max(0.0),
             decohesion_dissipation: 0.0,
         }
     }

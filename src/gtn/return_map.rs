@@ -239,6 +239,13 @@ where
             if e.fs >= FAILED_FS_FRACTION * model.cap_effective {
                 return Ok(Return::Failed { em: trial.em });
             }
+            // compaction stalled against f ≥ 0: the porous solution needs f below rounding,
+            // i.e. the voids close within the step
+            if trial.sm < 0.0 && e.f <= 1e-3 * trial.f {
+                if let Some(closed) = closed_voids(&sys, true) {
+                    return Ok(closed);
+                }
+            }
             return Err(MaterialError::NotConverged {
                 solver: "gtn return map (2x2)",
                 iterations: MAX_ITERATIONS,
@@ -699,7 +706,10 @@ where
     if let Ok(Return::Plastic(pr)) = predictor {
         if pr.f == 0.0 && trial.sm < 0.0 {
             // the voids close within the step
-            return Ok(Return::Plastic(closed_full(model, trial, pr.dev, want_sensitivity)));
+            match closed_full(model, trial, pr.dev, want_sensitivity) {
+                Return::Failed { em } if em.is_nan() => {}
+                r => return Ok(r),
+            }
         }
         let em = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy_n)).min(em_max);
         let f = (pr.f + model.nucleation.primitive(em) - f_nucl_n).clamp(0.0, model.cap_porosity);
@@ -715,6 +725,13 @@ where
     let (y, e) = match outcome {
         Ok(v) => v,
         Err((y, e)) => {
+            if trial.sm < 0.0 && y[3] <= 1e-3 * trial.f {
+                let dev = volumetric_of_porosity(update, trial.f, 0.0, 0.0);
+                match closed_full(model, trial, dev, want_sensitivity) {
+                    Return::Failed { em } if em.is_nan() => {}
+                    r => return Ok(r),
+                }
+            }
             let at_cap = e.fs >= FAILED_FS_FRACTION * model.cap_effective;
             let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
             if at_cap || at_softening_bound {
@@ -782,6 +799,11 @@ fn closed_voids<C: CoalescenceLaw>(
         let dev_limit = volumetric_of_porosity(update, trial.f, sys.nucleated, CLOSED_POROSITY);
         let (fs_limit, _) = sys.coalescence.effective(CLOSED_POROSITY);
         let sm_limit = trial.sm - sys.k * dev_limit;
+        // removing (almost) all voids must leave the point in compression, outside the
+        // porous surface of f = 1e-100; otherwise the root lies at a larger f
+        if sm_limit >= 0.0 {
+            return None;
+        }
         let t = YieldTerms::new(q1, q2, q3, sm_limit, 0.0, sy, fs_limit);
         if t.r_phi <= 0.0 {
             return None;
@@ -791,6 +813,9 @@ fn closed_voids<C: CoalescenceLaw>(
     let model_shear = sys.g;
     let dev = volumetric_of_porosity(update, trial.f, sys.nucleated, 0.0);
     let sm = trial.sm - model_bulk * dev;
+    if sm >= 0.0 {
+        return None;
+    }
     let three_g = 3.0 * model_shear;
     let deq = ((trial.q - sy) / three_g).max(0.0);
     let q = trial.q - three_g * deq;
@@ -817,7 +842,7 @@ fn closed_voids<C: CoalescenceLaw>(
 /// W_v = σ_m Δε_v,c,  Δε_M σ_y(ε_M,n + Δε_M) = W_v + q Δε_q,
 /// plastic: q = σ_y,n + H Δε_M,  Δε_q = (q_tr − q)/(3G);   elastic deviator: Δε_q = 0
 /// ```
-fn closed_full<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, dev: f64, want: bool) -> Plastic
+fn closed_full<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, dev: f64, want: bool) -> Return
 where
     H: HardeningLaw,
     C: CoalescenceLaw,
@@ -828,9 +853,17 @@ where
     let three_g = 3.0 * model.shear;
     let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
     let sm = trial.sm - model.bulk * dev;
+    if sm >= 0.0 {
+        // closing every void would put the point in tension: not a closed-void step
+        return Return::Failed { em: f64::NAN };
+    }
     let wv = sm * dev;
     // deviator elastic: Δ (σ_y,n + H Δ) = W_v
-    let disc = (sy_n * sy_n + 4.0 * h * wv).max(0.0);
+    let disc = sy_n * sy_n + 4.0 * h * wv;
+    if disc < 0.0 {
+        // a softening matrix cannot absorb the compaction work: it has softened away
+        return Return::Failed { em: trial.em };
+    }
     let mut d = 2.0 * wv / (sy_n + disc.sqrt());
     let (mut deq, mut sens) = (0.0, [[0.0, 0.0], [0.0, 0.0]]);
     if trial.q > sy_n + h * d {
@@ -857,8 +890,11 @@ where
     }
     let em = trial.em + d;
     let sy = model.hardening.flow_stress(p.yield_stress, em);
+    if !(sy >= MIN_FLOW_STRESS_FRACTION * p.yield_stress && deq >= 0.0 && d.is_finite()) {
+        return Return::Failed { em };
+    }
     let (fs, kappa) = model.coalescence.effective(0.0);
-    Plastic {
+    Return::Plastic(Plastic {
         dev,
         deq,
         em,
@@ -869,7 +905,7 @@ where
         fs,
         kappa,
         sensitivity: want.then_some(sens),
-    }
+    })
 }
 
 /// Fixed-point start for the full system: alternate the reduced 2×2 return at frozen
@@ -886,8 +922,8 @@ where
     N: NucleationLaw,
 {
     let p = &model.params;
-    let mut em = trial.em;
-    for _ in 0..200 {
+    // G(ε_M): one reduced return at frozen (σ_y(ε_M), ΔF(ε_M)), then R3 for the new ε_M
+    let map = |em: f64| -> Option<(f64, Vector4<f64>)> {
         let sy = model.hardening.flow_stress(p.yield_stress, em);
         let nucleated = match p.porosity_update {
             PorosityUpdate::Exponential => {
@@ -899,12 +935,28 @@ where
             return None;
         };
         let next = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy)).min(em_max);
-        // damped to tame strongly coupled nucleation
-        let em_new = 0.5 * (em + next);
-        if (em_new - em).abs() <= 1e-13 * (1.0 + em.abs()) {
-            return Some(Vector4::new(pr.dev, pr.deq, em_new, pr.f));
+        Some((next, Vector4::new(pr.dev, pr.deq, em, pr.f)))
+    };
+    // secant iteration on g(ε_M) = G(ε_M) − ε_M (the plain fixed point can contract slowly
+    // when nucleated voids feed compaction work back into ε_M)
+    let (mut x0, mut g0) = (trial.em, map(trial.em)?.0 - trial.em);
+    let mut x1 = x0 + g0;
+    for _ in 0..100 {
+        let (gx, y) = map(x1)?;
+        let g1 = gx - x1;
+        if g1.abs() <= 1e-13 * (1.0 + x1.abs()) {
+            return Some(y);
         }
-        em = em_new;
+        let slope = (g1 - g0) / (x1 - x0);
+        let mut x2 = if slope.is_finite() && slope != 0.0 {
+            x1 - g1 / slope
+        } else {
+            gx
+        };
+        if !(x2.is_finite() && x2 >= trial.em && x2 <= em_max) {
+            x2 = 0.5 * (x1 + gx);
+        }
+        (x0, g0, x1) = (x1, g1, x2);
     }
     None
 }

@@ -1,0 +1,168 @@
+//! Goal: property tests of the GTN kernel over wide random ranges of states, increments and
+//! effect combinations (issue 7 §2): every update succeeds, returns finite values, keeps
+//! f ∈ [0, 1), ends on or inside the yield surface (Φ ≤ 1e-8), dissipates σ:Δε_p ≥ 0, and —
+//! wherever the response is smooth — has a consistent tangent equal to central finite
+//! differences of the return map (relative error ≤ 1e-6).
+//! References: theory A.2–A.6 (return map and tangent), B.7 (FD tangent check).
+
+use proptest::prelude::*;
+use voidlab::elasticity::IsotropicElasticity;
+use voidlab::gtn::*;
+use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest};
+use voidlab::tensor::{Mandel, Mandel4};
+
+/// Parameter sets covering every instantiation and both growth updates.
+fn parameter_set(which: usize, f0: f64, backward_euler: bool) -> GtnParameters {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        f0,
+    );
+    if which % 2 == 1 {
+        p.q1 = 1.5;
+        p.q3 = 2.25;
+    }
+    if which & 2 != 0 {
+        p.hardening_modulus = if which & 8 != 0 { -5e8 } else { 2e9 };
+    }
+    if which & 4 != 0 {
+        p.coalescence = Some(Coalescence {
+            critical_porosity: 0.04,
+            failure_porosity: 0.2,
+        });
+    }
+    if which & 8 != 0 {
+        p.nucleation = Some(Nucleation {
+            volume_fraction: 0.04,
+            mean_strain: 0.05,
+            deviation: 0.02,
+        });
+    }
+    if backward_euler {
+        p.porosity_update = PorosityUpdate::BackwardEuler;
+    }
+    p
+}
+
+/// A random strain increment: a unit direction times a log-uniform magnitude.
+fn increment() -> impl Strategy<Value = Mandel> {
+    (prop::array::uniform6(-1.0f64..1.0), -6.0f64..-1.0).prop_map(|(d, e)| {
+        let v = Mandel::from_column_slice(&d);
+        let n = v.norm().max(1e-12);
+        v * (10f64.powf(e) / n)
+    })
+}
+
+struct Check {
+    preload: Vec<Mandel>,
+    step: Mandel,
+    params: GtnParameters,
+}
+
+impl BehaviourVisitor for Check {
+    type Output = Result<(), String>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Result<(), String> {
+        let p = self.params;
+        let scale = p.yield_stress;
+        let mut s = b.initial_state();
+        let as_gtn = |b: &B, s: &B::State| GtnState {
+            stress: b.stress(s),
+            plastic_strain: Mandel::zeros(),
+            matrix_plastic_strain: b.matrix_plastic_strain(s),
+            porosity: b.porosity(s),
+            failed: b.failed(s),
+        };
+        for de in self.preload.iter().chain(std::iter::once(&self.step)) {
+            let u = b
+                .update(&s, de, TangentRequest::BOTH)
+                .map_err(|e| format!("update failed: {e}"))?;
+            let g = as_gtn(&b, &u.state);
+            if !g.stress.iter().all(|v| v.is_finite()) || !g.matrix_plastic_strain.is_finite() {
+                return Err("non-finite state".into());
+            }
+            if !(0.0..1.0).contains(&g.porosity) {
+                return Err(format!("porosity {}", g.porosity));
+            }
+            if !g.failed {
+                let phi = yield_function(&p, &g);
+                if phi > 1e-8 {
+                    return Err(format!("Φ = {phi:e}"));
+                }
+            }
+            if u.plastic_dissipation < -1e-9 * scale * de.norm() {
+                return Err(format!("dissipation {}", u.plastic_dissipation));
+            }
+            for d in [u.consistent_tangent, u.continuum_tangent].into_iter().flatten() {
+                if !d.iter().all(|v| v.is_finite()) {
+                    return Err("non-finite tangent".into());
+                }
+            }
+            s = u.state;
+        }
+        // tangent of the last step against central differences, where the response is smooth
+        let mut s = b.initial_state();
+        for de in &self.preload {
+            s = b.update(&s, de, TangentRequest::NONE).unwrap().state;
+        }
+        let u = b.update(&s, &self.step, TangentRequest::CONSISTENT).unwrap();
+        if b.failed(&u.state) {
+            return Ok(());
+        }
+        let d = u.consistent_tangent.unwrap();
+        let fd = |h: f64| -> Option<Mandel4> {
+            let mut m = Mandel4::zeros();
+            for j in 0..6 {
+                let mut e = Mandel::zeros();
+                e[j] = h;
+                let up = b.update(&s, &(self.step + e), TangentRequest::NONE).ok()?;
+                let dn = b.update(&s, &(self.step - e), TangentRequest::NONE).ok()?;
+                if b.failed(&up.state) || b.failed(&dn.state) {
+                    return None;
+                }
+                m.set_column(j, &((b.stress(&up.state) - b.stress(&dn.state)) / (2.0 * h)));
+            }
+            Some(m)
+        };
+        let h = 1e-7 * self.step.norm().max(1e-4) / 1e-2;
+        let (Some(f1), Some(f2)) = (fd(h), fd(2.0 * h)) else {
+            return Ok(());
+        };
+        // non-smooth (elastic/plastic switch, coalescence kink, void closure) ⇒ skip
+        if (f1 - f2).amax() > 1e-6 * d.amax() {
+            return Ok(());
+        }
+        let err = (f1 - d).amax() / d.amax();
+        if err > 1e-6 {
+            return Err(format!("tangent FD error {err:e}"));
+        }
+        Ok(())
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn random_updates_work(
+        which in 0usize..16,
+        f0_exp in -12.0f64..-0.7,
+        f0_zero in prop::bool::weighted(0.1),
+        backward_euler in prop::bool::ANY,
+        preload in prop::collection::vec(increment(), 0..4),
+        step in increment(),
+    ) {
+        let f0 = if f0_zero { 0.0 } else { 10f64.powf(f0_exp) };
+        let params = parameter_set(which, f0, backward_euler);
+        // f0 above f_c is allowed (coalescence from the start), but must stay below f_u
+        prop_assume!(params.validate().is_ok());
+        let result = dispatch(params, Check { preload, step, params }).unwrap();
+        prop_assert!(result.is_ok(), "{}", result.unwrap_err());
+    }
+}
+
+#[test]
+fn properties_handle_errors() {
+    // the strategy's parameter sets are all valid except for f0 ≥ f_u, which validation rejects
+    let p = parameter_set(1, 0.7, false);
+    assert_eq!(p.validate().unwrap_err().name, "porosity");
+}
