@@ -116,7 +116,12 @@ pub fn hydrostatic_path_at_porosity(
     let lim = |g: f64| hydrostatic_limit_stress(sy, params.q1, params.q2, params.q3, g);
     let sm = sign * lim(f);
     let ev_p = ((1.0 - f0) / (1.0 - f)).ln();
-    let em = quadrature(|g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)), f0, f, 400);
+    let em = quadrature(
+        |g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)),
+        f0,
+        f,
+        400,
+    );
     Ok(HydrostaticPoint {
         porosity: f,
         mean_stress: sm,
@@ -155,27 +160,39 @@ pub fn hydrostatic_path(
     let ev_of = |f: f64| -> f64 {
         let sign = if f >= f0 { 1.0 } else { -1.0 };
         ((1.0 - f0) / (1.0 - f)).ln()
-            + sign
-                * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
+            + sign * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
                 / k
     };
-    let (mut lo, mut hi) = if volumetric_strain > 0.0 {
-        (f0, fu)
+    if volumetric_strain > 0.0 {
+        let (mut lo, mut hi) = (f0, fu);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if ev_of(mid) < volumetric_strain {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hydrostatic_path_at_porosity(params, 0.5 * (lo + hi))
     } else {
-        (0.0, f0)
-    };
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
+        // compaction drives f towards 0 exponentially: bisect on ln f
+        let (mut lo, mut hi) = ((1e-300_f64).ln(), f0.ln());
+        for _ in 0..300 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if ev_of(mid.exp()) < volumetric_strain {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
-        if ev_of(mid) < volumetric_strain {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+        hydrostatic_path_at_porosity(params, (0.5 * (lo + hi)).exp())
     }
-    hydrostatic_path_at_porosity(params, 0.5 * (lo + hi))
 }
 
 /// Closed-form ε_M along the Gurson (q1 = q2 = q3 = 1) hydrostatic path (theory B.2).
@@ -320,14 +337,8 @@ mod tests {
         );
         let mut p = steel([1.0, 1.0, 1.0]);
         p.porosity = 0.0;
-        assert_eq!(
-            uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name,
-            "porosity"
-        );
-        assert_eq!(
-            hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0),
-            f64::INFINITY
-        );
+        assert_eq!(uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name, "porosity");
+        assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0), f64::INFINITY);
         assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 1.0), 0.0);
     }
 }
