@@ -9,7 +9,8 @@
 
 use nalgebra::{Rotation3, Vector3};
 use voidlab::bifurcation::closed_form::{
-    j2_critical_hardening, j2_tangent, rudnicki_rice_critical, rudnicki_rice_directions, rudnicki_rice_tangent,
+    j2_critical_hardening, j2_tangent, rudnicki_rice_critical, rudnicki_rice_directions,
+    rudnicki_rice_tangent,
 };
 use voidlab::bifurcation::{det_ratio, grid_search, search};
 use voidlab::elasticity::IsotropicElasticity;
@@ -23,14 +24,21 @@ fn brute_force(d: &Mandel4, el: &IsotropicElasticity) -> f64 {
         let r = (1.0 - z * z).sqrt();
         for j in 0..nphi {
             let phi = std::f64::consts::TAU * (j as f64 + 0.5) / nphi as f64;
-            best = best.min(det_ratio(d, el, &Vector3::new(r * phi.cos(), r * phi.sin(), z)));
+            best = best.min(det_ratio(
+                d,
+                el,
+                &Vector3::new(r * phi.cos(), r * phi.sin(), z),
+            ));
         }
     }
     best
 }
 
 /// (name, tangent, exact minimum if known).
-fn states(el: &IsotropicElasticity, rotation: &Rotation3<f64>) -> Vec<(String, Mandel4, Option<f64>)> {
+fn states(
+    el: &IsotropicElasticity,
+    rotation: &Rotation3<f64>,
+) -> Vec<(String, Mandel4, Option<f64>)> {
     let rot = |c: [f64; 6]| rotate(&from_components(c), rotation.matrix());
     let (e, g) = (el.young(), el.shear());
     let mut out = Vec::new();
@@ -43,7 +51,11 @@ fn states(el: &IsotropicElasticity, rotation: &Rotation3<f64>) -> Vec<(String, M
         let hc = j2_critical_hardening(el, &s).unwrap();
         for h in [hc, hc + 0.02 * e] {
             let exact = (h - hc) / (h + 2.0 * g);
-            out.push((format!("{name} H={:.4}E", h / e), j2_tangent(el, &s, h).unwrap(), Some(exact)));
+            out.push((
+                format!("{name} H={:.4}E", h / e),
+                j2_tangent(el, &s, h).unwrap(),
+                Some(exact),
+            ));
         }
     }
     for (c, mu, beta) in [
@@ -59,7 +71,11 @@ fn states(el: &IsotropicElasticity, rotation: &Rotation3<f64>) -> Vec<(String, M
         for h in [hc, hc + 0.05 * g] {
             let exact = (h - hc) / (h + qcp);
             let d = rudnicki_rice_tangent(el, &s, mu, beta, h).unwrap();
-            out.push((format!("RR mu={mu} beta={beta} h={:.4}G", h / g), d, Some(exact)));
+            out.push((
+                format!("RR mu={mu} beta={beta} h={:.4}G", h / g),
+                d,
+                Some(exact),
+            ));
         }
     }
     // No closed form: a generic non-symmetric tangent with an elastic part.
@@ -81,18 +97,35 @@ fn search_beats_grid_and_brute_force() {
         for (name, d, exact) in states(&el, &rotation) {
             let loc = search(&d, &el);
             let brute = brute_force(&d, &el);
-            assert!(loc.det_ratio <= brute + 1e-13, "{name}: search {} > brute force {brute}", loc.det_ratio);
-            assert!(loc.evaluations <= 3_240, "{name}: {} evaluations", loc.evaluations);
+            assert!(
+                loc.det_ratio <= brute + 1e-13,
+                "{name}: search {} > brute force {brute}",
+                loc.det_ratio
+            );
+            assert!(
+                loc.evaluations <= 3_240,
+                "{name}: {} evaluations",
+                loc.evaluations
+            );
             max_evaluations = max_evaluations.max(loc.evaluations);
             let grid = grid_search(&d, &el, 1.0);
             assert_eq!(grid.evaluations, 32_401);
             let (search_error, grid_error) = match exact {
                 Some(x) => ((loc.det_ratio - x).abs(), (grid.det_ratio - x).abs()),
-                None => ((loc.det_ratio - brute).abs(), (grid.det_ratio - loc.det_ratio).abs()),
+                None => (
+                    (loc.det_ratio - brute).abs(),
+                    (grid.det_ratio - loc.det_ratio).abs(),
+                ),
             };
             if exact.is_some() {
-                assert!(search_error < 1e-13, "{name}: search error {search_error:e}");
-                assert!(grid_error >= 1e4 * search_error, "{name}: grid error {grid_error:e} vs {search_error:e}");
+                assert!(
+                    search_error < 1e-13,
+                    "{name}: search error {search_error:e}"
+                );
+                assert!(
+                    grid_error >= 1e4 * search_error,
+                    "{name}: grid error {grid_error:e} vs {search_error:e}"
+                );
                 worst_ratio = worst_ratio.min(grid_error / search_error.max(1e-17));
             }
             println!(
@@ -116,8 +149,22 @@ fn search_is_deterministic_and_scale_free() {
         // bar → Pa: D and E both scaled by 1e5 (not a power of two, so round-off differs).
         let el_pa = IsotropicElasticity::new(2.07e11 * 1e5, 0.3).unwrap();
         let scaled = search(&(d * 1e5), &el_pa);
-        assert!((scaled.det_ratio - first.det_ratio).abs() < 1e-12, "{name}: ratio");
-        assert!((scaled.normal - first.normal).norm() < 1e-7, "{name}: normal {:?} vs {:?}", scaled.normal, first.normal);
-        assert!((scaled.mode - first.mode).norm() < 1e-7, "{name}: mode");
+        assert!(
+            (scaled.det_ratio - first.det_ratio).abs() < 1e-12,
+            "{name}: ratio"
+        );
+        assert!(
+            (scaled.normal - first.normal).norm() < 1e-7,
+            "{name}: normal {:?} vs {:?}",
+            scaled.normal,
+            first.normal
+        );
+        assert!(
+            (scaled.mode - first.mode).norm() < 1e-7,
+            "{name}: mode {:?} vs {:?}, n {:?}",
+            scaled.mode,
+            first.mode,
+            first.normal
+        );
     }
 }

@@ -74,11 +74,16 @@ impl Gtn {
         let c = self.el.stiffness();
         let cq = c * flow.normal;
         let rate_lambda = cq[0] / (flow.normal.dot(&cq) + flow.hp);
-        [d[(0, 0)], d[(1, 0)], (1.0 - s[2]) * rate_lambda * flow.phi_m]
+        [
+            d[(0, 0)],
+            d[(1, 0)],
+            (1.0 - s[2]) * rate_lambda * flow.phi_m,
+        ]
     }
 
     fn rk4(&self, s: &State, h: f64) -> State {
-        let add = |a: &State, b: &State, k: f64| [a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]];
+        let add =
+            |a: &State, b: &State, k: f64| [a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]];
         let k1 = self.rate(s);
         let k2 = self.rate(&add(s, &k1, 0.5 * h));
         let k3 = self.rate(&add(s, &k2, 0.5 * h));
@@ -109,9 +114,13 @@ impl Gtn {
         let (g, nu) = (self.el.shear(), self.el.poisson());
         let mu = flow.phi_m / (3.0_f64.sqrt() * flow.phi_q);
         let n = -1.0 / 3.0_f64.sqrt();
-        let alpha = ((4.0 / 3.0) * (1.0 + nu) * mu - n * (1.0 - 2.0 * nu)) / (4.0 - 3.0 * n * n).sqrt();
+        let alpha =
+            ((4.0 / 3.0) * (1.0 + nu) * mu - n * (1.0 - 2.0 * nu)) / (4.0 - 3.0 * n * n).sqrt();
         let h = flow.hp / (3.0 * flow.phi_q * flow.phi_q);
-        (h + 0.5 * g * (1.0 + nu) * (n + 2.0 * mu / 3.0).powi(2), alpha)
+        (
+            h + 0.5 * g * (1.0 + nu) * (n + 2.0 * mu / 3.0).powi(2),
+            alpha,
+        )
     }
 
     /// C.2: exact minimum ratio (Hp − H_crit)/(Hp + Q:C:Q).
@@ -145,7 +154,10 @@ fn locate(model: &Gtn, h: f64, indicator: &dyn Fn(&State) -> f64) -> Onset {
                     hi = mid;
                 }
             }
-            return Onset { strain: e + hi, state: model.rk4(&s, hi) };
+            return Onset {
+                strain: e + hi,
+                state: model.rk4(&s, hi),
+            };
         }
         (e, s) = (e + h, next);
         assert!(e < 0.01, "no onset");
@@ -153,15 +165,35 @@ fn locate(model: &Gtn, h: f64, indicator: &dyn Fn(&State) -> f64) -> Onset {
 }
 
 fn steel(q: [f64; 3]) -> Gtn {
-    Gtn { el: IsotropicElasticity::new(2.07e11, 0.3).unwrap(), sy: 2.07e8, q }
+    Gtn {
+        el: IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        sy: 2.07e8,
+        q,
+    }
 }
 
 #[test]
 fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
     // (q, reference onset strain, σ11 (bar), f, cone angle (deg), peak σ11 (bar), peak strain)
     let references = [
-        ([1.5, 1.0, 2.25], 0.003624, 5945.3, 0.010635, 25.5, 5962.8, 0.0039),
-        ([1.0, 1.0, 1.0], 0.003959, 6503.5, 0.010646, 25.5, 6521.0, 0.0042),
+        (
+            [1.5, 1.0, 2.25],
+            0.003624,
+            5945.3,
+            0.010635,
+            25.5,
+            5962.8,
+            0.0039,
+        ),
+        (
+            [1.0, 1.0, 1.0],
+            0.003959,
+            6503.5,
+            0.010646,
+            25.5,
+            6521.0,
+            0.0042,
+        ),
     ];
     for (q, e_ref, s_ref, f_ref, theta_ref, peak_ref, peak_e_ref) in references {
         let model = steel(q);
@@ -170,25 +202,50 @@ fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
         let onset = locate(&model, 1e-6, &search_ratio);
         // Converged in the step: a half step changes the onset by < 1e-12.
         let fine = locate(&model, 5e-7, &search_ratio);
-        assert!((onset.strain - fine.strain).abs() < 1e-12, "step: {} vs {}", onset.strain, fine.strain);
+        assert!(
+            (onset.strain - fine.strain).abs() < 1e-12,
+            "step: {} vs {}",
+            onset.strain,
+            fine.strain
+        );
         // Independent closed forms (C.5 mapping, C.2 simplex maximum) give the same onset.
-        let rr = locate(&model, 1e-6, &|s: &State| model.rudnicki_rice_criterion(s).0);
+        let rr = locate(&model, 1e-6, &|s: &State| {
+            model.rudnicki_rice_criterion(s).0
+        });
         let simplex = locate(&model, 1e-6, &|s: &State| model.simplex_ratio(s));
-        assert!((onset.strain - rr.strain).abs() < 1e-11, "{} vs C.5 {}", onset.strain, rr.strain);
-        assert!((onset.strain - simplex.strain).abs() < 1e-11, "{} vs C.2 {}", onset.strain, simplex.strain);
+        assert!(
+            (onset.strain - rr.strain).abs() < 1e-11,
+            "{} vs C.5 {}",
+            onset.strain,
+            rr.strain
+        );
+        assert!(
+            (onset.strain - simplex.strain).abs() < 1e-11,
+            "{} vs C.2 {}",
+            onset.strain,
+            simplex.strain
+        );
         // The integrated state stays on the yield surface.
         assert!(model.yield_function(&onset.state).abs() < 1e-9);
         // Porosity growth df = (1−f) dε_v^p integrates exactly to 1 − f = (1 − f0) exp(−ε_v^p)
         // with ε_v^p = e − tr σ/(3K) (theory B.2), whatever the path.
-        let plastic_volume = onset.strain - (onset.state[0] + 2.0 * onset.state[1]) / (3.0 * model.el.bulk());
+        let plastic_volume =
+            onset.strain - (onset.state[0] + 2.0 * onset.state[1]) / (3.0 * model.el.bulk());
         let f_exact = 1.0 - 0.99 * (-plastic_volume).exp();
-        assert!((onset.state[2] - f_exact).abs() < 1e-11, "f {} vs exact {f_exact}", onset.state[2]);
+        assert!(
+            (onset.state[2] - f_exact).abs() < 1e-11,
+            "f {} vs exact {f_exact}",
+            onset.state[2]
+        );
 
         let loc: Localization = search(&model.tangent(&onset.state).0, &model.el);
         let theta = loc.normal_angle_deg(&Vector3::x());
         let (_, alpha) = model.rudnicki_rice_criterion(&onset.state);
         let theta_rr = 0.5 * alpha.acos().to_degrees();
-        assert!((theta - theta_rr).abs() < 0.01, "θ {theta} vs C.5 {theta_rr}");
+        assert!(
+            (theta - theta_rr).abs() < 0.01,
+            "θ {theta} vs C.5 {theta_rr}"
+        );
         // Axisymmetric state: compare the cone angle only; the mode is the C.2 jump direction.
         let flow = model.flow(&onset.state);
         let crit = rank_one_critical_modulus(&model.el, &flow.normal, &flow.normal).unwrap();
@@ -198,7 +255,9 @@ fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
         assert!(m.dot(&loc.mode).abs() > 1.0 - 1e-6);
 
         // Peak of σ11: D_1111 = 0, i.e. det A(e1) = 0 (theory B.5).
-        let peak = locate(&model, 1e-6, &|s: &State| evaluate_normal(&model.tangent(s).0, &model.el, &Vector3::x()).det_ratio);
+        let peak = locate(&model, 1e-6, &|s: &State| {
+            evaluate_normal(&model.tangent(s).0, &model.el, &Vector3::x()).det_ratio
+        });
         let after = model.rk4(&peak.state, 1e-5);
         let before = model.rk4(&peak.state, -1e-5);
         assert!(after[0] < peak.state[0] && before[0] < peak.state[0]);
@@ -216,19 +275,45 @@ fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
             peak.state[2],
         );
         // The reference figures of B.5 to the digits given there.
-        assert!((onset.strain - e_ref).abs() < 1e-6, "onset strain {} vs {e_ref}", onset.strain);
-        assert!((onset.state[0] / BAR - s_ref).abs() < 0.1, "σ11 {} vs {s_ref}", onset.state[0] / BAR);
-        assert!((onset.state[2] - f_ref).abs() < 1e-6, "f {} vs {f_ref}", onset.state[2]);
+        assert!(
+            (onset.strain - e_ref).abs() < 1e-6,
+            "onset strain {} vs {e_ref}",
+            onset.strain
+        );
+        assert!(
+            (onset.state[0] / BAR - s_ref).abs() < 0.1,
+            "σ11 {} vs {s_ref}",
+            onset.state[0] / BAR
+        );
+        assert!(
+            (onset.state[2] - f_ref).abs() < 1e-6,
+            "f {} vs {f_ref}",
+            onset.state[2]
+        );
         assert!((theta - theta_ref).abs() < 0.05, "θ {theta} vs {theta_ref}");
         // The peak figures of B.5 are given as "≈ 0.0039", "≈ 0.0109" and to 5 digits in σ11.
-        assert!((peak.strain - peak_e_ref).abs() < 5e-5, "peak strain {}", peak.strain);
+        assert!(
+            (peak.strain - peak_e_ref).abs() < 5e-5,
+            "peak strain {}",
+            peak.strain
+        );
         if q[0] == 1.5 {
-            assert!((peak.state[2] - 0.0109).abs() < 5e-5, "peak f {}", peak.state[2]);
+            assert!(
+                (peak.state[2] - 0.0109).abs() < 5e-5,
+                "peak f {}",
+                peak.state[2]
+            );
         }
-        assert!((peak.state[0] / BAR - peak_ref).abs() < 5e-5 * peak_ref, "peak {} vs {peak_ref}", peak.state[0] / BAR);
+        assert!(
+            (peak.state[0] / BAR - peak_ref).abs() < 5e-5 * peak_ref,
+            "peak {} vs {peak_ref}",
+            peak.state[0] / BAR
+        );
         let (_, alpha_peak) = model.rudnicki_rice_criterion(&peak.state);
         let at_peak = search(&model.tangent(&peak.state).0, &model.el);
-        let vertex = locate(&model, 1e-6, &|s: &State| 1.0 - model.rudnicki_rice_criterion(s).1);
+        let vertex = locate(&model, 1e-6, &|s: &State| {
+            1.0 - model.rudnicki_rice_criterion(s).1
+        });
         let at_vertex = search(&model.tangent(&vertex.state).0, &model.el);
         println!(
             "  α = 1 at e = {:.6} (σ11 = {:.2} bar, f = {:.6}): search θ = {:.3}°, m·n = {:.6}",

@@ -17,14 +17,28 @@ use voidlab::tensor::{from_components, rotate, rotation4, Mandel};
 /// The three states of C.3 (principal stresses along e1, e2, e3, major first).
 fn states() -> Vec<(&'static str, Mandel)> {
     vec![
-        ("uniaxial tension", from_components([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])),
-        ("plane strain", from_components([1.0, 0.5, 0.0, 0.0, 0.0, 0.0])),
-        ("generic (1, 0.3, -0.2)", from_components([1.0, 0.3, -0.2, 0.0, 0.0, 0.0])),
+        (
+            "uniaxial tension",
+            from_components([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ),
+        (
+            "plane strain",
+            from_components([1.0, 0.5, 0.0, 0.0, 0.0, 0.0]),
+        ),
+        (
+            "generic (1, 0.3, -0.2)",
+            from_components([1.0, 0.3, -0.2, 0.0, 0.0, 0.0]),
+        ),
     ]
 }
 
 /// Min det ratio of the J2 tangent at hardening `h`, in the frame rotated by `r`.
-fn ratio(el: &IsotropicElasticity, stress: &Mandel, h: f64, r: &Rotation3<f64>) -> (f64, Vector3<f64>) {
+fn ratio(
+    el: &IsotropicElasticity,
+    stress: &Mandel,
+    h: f64,
+    r: &Rotation3<f64>,
+) -> (f64, Vector3<f64>) {
     let q = rotation4(r.matrix());
     let d = j2_tangent(el, &rotate(stress, r.matrix()), h).unwrap();
     // Build in the principal frame and rotate, so that the two paths agree.
@@ -35,7 +49,11 @@ fn ratio(el: &IsotropicElasticity, stress: &Mandel, h: f64, r: &Rotation3<f64>) 
 }
 
 /// Root of `H ↦ min det ratio` by the secant method (the search is the only model of H_crit).
-fn numerical_critical_hardening(el: &IsotropicElasticity, stress: &Mandel, r: &Rotation3<f64>) -> (f64, Vector3<f64>) {
+fn numerical_critical_hardening(
+    el: &IsotropicElasticity,
+    stress: &Mandel,
+    r: &Rotation3<f64>,
+) -> (f64, Vector3<f64>) {
     let e = el.young();
     let (mut h0, mut h1) = (0.05 * e, -0.05 * e);
     let (mut g0, mut g1) = (ratio(el, stress, h0, r).0, ratio(el, stress, h1, r).0);
@@ -56,27 +74,51 @@ fn j2_critical_hardening_matches_rice() {
     for nu in [0.3, 0.45] {
         let el = IsotropicElasticity::new(2.07e11, nu).unwrap();
         let e = el.young();
-        for r in [Rotation3::identity(), Rotation3::from_euler_angles(0.37, -0.81, 1.93)] {
+        for r in [
+            Rotation3::identity(),
+            Rotation3::from_euler_angles(0.37, -0.81, 1.93),
+        ] {
             for (name, stress) in states() {
                 let exact = j2_critical_hardening(&el, &stress).unwrap();
                 let (numerical, normal) = numerical_critical_hardening(&el, &stress, &r);
                 let error = (numerical - exact).abs();
                 // Relative 1e-6 (absolute 1e-6 E where H_crit = 0, plane strain).
-                let tolerance = if exact == 0.0 { 1e-6 * e } else { 1e-6 * exact.abs() };
-                assert!(error <= tolerance, "{name} ν={nu}: H_crit {numerical} vs {exact}");
+                let tolerance = if exact == 0.0 {
+                    1e-6 * e
+                } else {
+                    1e-6 * exact.abs()
+                };
+                assert!(
+                    error <= tolerance,
+                    "{name} ν={nu}: H_crit {numerical} vs {exact}"
+                );
                 // In fact the search is exact to round-off.
-                assert!(error <= 1e-11 * e, "{name} ν={nu}: H_crit {numerical} vs {exact}");
+                assert!(
+                    error <= 1e-11 * e,
+                    "{name} ν={nu}: H_crit {numerical} vs {exact}"
+                );
                 // Angle to the major principal axis; plane of major and minor axes.
                 let axis = r * Vector3::x();
                 let minor = r * Vector3::z();
                 let theta = normal.dot(&axis).abs().min(1.0).acos().to_degrees();
                 let theta_exact = j2_critical_angle(nu, &stress).unwrap().to_degrees();
-                assert!((theta - theta_exact).abs() < 0.01, "{name} ν={nu}: θ {theta} vs {theta_exact}");
+                assert!(
+                    (theta - theta_exact).abs() < 0.01,
+                    "{name} ν={nu}: θ {theta} vs {theta_exact}"
+                );
                 if !name.starts_with("uniaxial") {
                     // Non-axisymmetric: n lies in the (major, minor) plane.
                     let middle = r * Vector3::y();
-                    assert!(normal.dot(&middle).abs() < 1e-7, "{name}: n·e2 = {}", normal.dot(&middle));
-                    assert_relative_eq!(normal.dot(&axis).powi(2) + normal.dot(&minor).powi(2), 1.0, epsilon = 1e-12);
+                    assert!(
+                        normal.dot(&middle).abs() < 1e-7,
+                        "{name}: n·e2 = {}",
+                        normal.dot(&middle)
+                    );
+                    assert_relative_eq!(
+                        normal.dot(&axis).powi(2) + normal.dot(&minor).powi(2),
+                        1.0,
+                        epsilon = 1e-12
+                    );
                 }
             }
         }
@@ -123,7 +165,11 @@ fn j2_uniaxial_cone_is_stable_and_scale_free() {
         assert_relative_eq!(other.mode, first.mode, epsilon = 1e-7);
         // Scaling D alone scales det A by scale³ and leaves n, m unchanged.
         let alone = search(&(d * scale), &el);
-        assert_relative_eq!(alone.det_ratio, first.det_ratio * scale.powi(3), max_relative = 1e-9);
+        assert_relative_eq!(
+            alone.det_ratio,
+            first.det_ratio * scale.powi(3),
+            max_relative = 1e-9
+        );
         assert_relative_eq!(alone.normal, first.normal, epsilon = 1e-7);
     }
 }

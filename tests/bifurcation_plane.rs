@@ -25,16 +25,35 @@ fn brute_force_plane(d: &Mandel4, el: &IsotropicElasticity, samples: usize) -> f
 fn tangents(el: &IsotropicElasticity) -> Vec<(&'static str, Mandel4, Option<f64>)> {
     let about_z = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3);
     // Major and minor principal stresses in the plane, intermediate along e3.
-    let j2_state = rotate(&from_components([1.0, -0.2, 0.3, 0.0, 0.0, 0.0]), about_z.matrix());
+    let j2_state = rotate(
+        &from_components([1.0, -0.2, 0.3, 0.0, 0.0, 0.0]),
+        about_z.matrix(),
+    );
     let hc = j2_critical_hardening(el, &j2_state).unwrap();
     let g2 = 2.0 * el.shear();
     let h = hc + 0.01 * el.young();
-    let rr_state = rotate(&from_components([1.0, -1.0, 0.0, 0.0, 0.0, 0.0]), about_z.matrix());
-    let generic = Mandel4::from_fn(|i, j| ((i * 7 + j * 5) % 9) as f64 * 0.05 * el.young()) + el.stiffness();
+    let rr_state = rotate(
+        &from_components([1.0, -1.0, 0.0, 0.0, 0.0, 0.0]),
+        about_z.matrix(),
+    );
+    let generic =
+        Mandel4::from_fn(|i, j| ((i * 7 + j * 5) % 9) as f64 * 0.05 * el.young()) + el.stiffness();
     vec![
-        ("J2 at H_crit", j2_tangent(el, &j2_state, hc).unwrap(), Some(0.0)),
-        ("J2 above H_crit", j2_tangent(el, &j2_state, h).unwrap(), Some((h - hc) / (h + g2))),
-        ("Rudnicki-Rice", rudnicki_rice_tangent(el, &rr_state, 0.6, 0.2, -0.01 * el.shear()).unwrap(), None),
+        (
+            "J2 at H_crit",
+            j2_tangent(el, &j2_state, hc).unwrap(),
+            Some(0.0),
+        ),
+        (
+            "J2 above H_crit",
+            j2_tangent(el, &j2_state, h).unwrap(),
+            Some((h - hc) / (h + g2)),
+        ),
+        (
+            "Rudnicki-Rice",
+            rudnicki_rice_tangent(el, &rr_state, 0.6, 0.2, -0.01 * el.shear()).unwrap(),
+            None,
+        ),
         ("generic non-symmetric", generic, None),
     ]
 }
@@ -46,12 +65,28 @@ fn plane_method_matches_brute_force_and_closed_form() {
         for (name, d, exact) in tangents(&el) {
             let plane = search_plane(&d, &el);
             let brute = brute_force_plane(&d, &el, 1_000_000);
-            assert!((plane.det_ratio - brute).abs() < 1e-7, "{name}: {} vs brute {brute}", plane.det_ratio);
-            assert!(plane.det_ratio <= brute + 1e-14, "{name}: {} above brute {brute}", plane.det_ratio);
+            assert!(
+                (plane.det_ratio - brute).abs() < 1e-7,
+                "{name}: {} vs brute {brute}",
+                plane.det_ratio
+            );
+            assert!(
+                plane.det_ratio <= brute + 1e-14,
+                "{name}: {} above brute {brute}",
+                plane.det_ratio
+            );
             assert_eq!(plane.normal.z, 0.0);
-            assert_relative_eq!(plane.det_ratio, det_ratio(&d, &el, &plane.normal), epsilon = 1e-15);
+            assert_relative_eq!(
+                plane.det_ratio,
+                det_ratio(&d, &el, &plane.normal),
+                epsilon = 1e-15
+            );
             if let Some(exact) = exact {
-                assert!((plane.det_ratio - exact).abs() < 1e-13, "{name}: {} vs exact {exact}", plane.det_ratio);
+                assert!(
+                    (plane.det_ratio - exact).abs() < 1e-13,
+                    "{name}: {} vs exact {exact}",
+                    plane.det_ratio
+                );
             }
             assert!(plane.evaluations <= 20);
         }
@@ -65,9 +100,18 @@ fn plane_method_matches_sphere_search_in_plane() {
     for (name, d, exact) in tangents(&el).into_iter().take(3) {
         let plane = search_plane(&d, &el);
         let sphere = search(&d, &el);
-        assert!((plane.det_ratio - sphere.det_ratio).abs() < 1e-13, "{name}: {} vs {}", plane.det_ratio, sphere.det_ratio);
+        assert!(
+            (plane.det_ratio - sphere.det_ratio).abs() < 1e-13,
+            "{name}: {} vs {}",
+            plane.det_ratio,
+            sphere.det_ratio
+        );
         if exact.is_some() {
-            assert!(sphere.normal.z.abs() < 1e-7, "{name}: sphere normal {:?}", sphere.normal);
+            assert!(
+                sphere.normal.z.abs() < 1e-7,
+                "{name}: sphere normal {:?}",
+                sphere.normal
+            );
         }
     }
 }
@@ -81,5 +125,9 @@ fn plane_method_handles_errors() {
     assert!(loc.det_ratio.is_nan());
     assert!(loc.normal.iter().all(|v| v.is_finite()));
     // Elastic: constant, no roots; ratio 1.
-    assert_relative_eq!(search_plane(&el.stiffness(), &el).det_ratio, 1.0, epsilon = 1e-14);
+    assert_relative_eq!(
+        search_plane(&el.stiffness(), &el).det_ratio,
+        1.0,
+        epsilon = 1e-14
+    );
 }

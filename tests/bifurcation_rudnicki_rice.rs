@@ -9,7 +9,8 @@
 use approx::assert_relative_eq;
 use nalgebra::{Rotation3, Vector3};
 use voidlab::bifurcation::closed_form::{
-    rank_one_critical_modulus, rudnicki_rice_critical, rudnicki_rice_directions, rudnicki_rice_tangent,
+    rank_one_critical_modulus, rudnicki_rice_critical, rudnicki_rice_directions,
+    rudnicki_rice_tangent,
 };
 use voidlab::bifurcation::search;
 use voidlab::elasticity::IsotropicElasticity;
@@ -28,10 +29,34 @@ fn cases() -> Vec<Case> {
     let uniaxial = from_components([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let shear = from_components([1.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
     vec![
-        Case { stress: uniaxial, friction: 0.3, dilatancy: 0.3, h_over_g: -0.08900, theta_deg: Some(31.46) },
-        Case { stress: shear, friction: 0.6, dilatancy: 0.2, h_over_g: -0.01481, theta_deg: Some(35.26) },
-        Case { stress: uniaxial, friction: 1.2, dilatancy: 1.2, h_over_g: -0.08262, theta_deg: None },
-        Case { stress: shear, friction: -0.4, dilatancy: -0.4, h_over_g: -0.04444, theta_deg: Some(54.74) },
+        Case {
+            stress: uniaxial,
+            friction: 0.3,
+            dilatancy: 0.3,
+            h_over_g: -0.08900,
+            theta_deg: Some(31.46),
+        },
+        Case {
+            stress: shear,
+            friction: 0.6,
+            dilatancy: 0.2,
+            h_over_g: -0.01481,
+            theta_deg: Some(35.26),
+        },
+        Case {
+            stress: uniaxial,
+            friction: 1.2,
+            dilatancy: 1.2,
+            h_over_g: -0.08262,
+            theta_deg: None,
+        },
+        Case {
+            stress: shear,
+            friction: -0.4,
+            dilatancy: -0.4,
+            h_over_g: -0.04444,
+            theta_deg: Some(54.74),
+        },
     ]
 }
 
@@ -44,25 +69,41 @@ fn rudnicki_rice_cases_match_closed_form() {
     for case in cases() {
         let rr = rudnicki_rice_critical(&el, &case.stress, case.friction, case.dilatancy).unwrap();
         // The closed form reproduces the published digits.
-        assert!((rr.hardening / g - case.h_over_g).abs() < 5e-6, "h/G {}", rr.hardening / g);
-        let (p, qn) = rudnicki_rice_directions(&case.stress, case.friction, case.dilatancy).unwrap();
+        assert!(
+            (rr.hardening / g - case.h_over_g).abs() < 5e-6,
+            "h/G {}",
+            rr.hardening / g
+        );
+        let (p, qn) =
+            rudnicki_rice_directions(&case.stress, case.friction, case.dilatancy).unwrap();
         let qcp = qn.dot(&(el.stiffness() * p));
         for (frame, rot) in [("principal", None), ("rotated", Some(r))] {
             let stress = rot.map_or(case.stress, |r| rotate(&case.stress, r.matrix()));
             let axis = rot.map_or(Vector3::x(), |r| r * Vector3::x());
-            let tangent = |h: f64| rudnicki_rice_tangent(&el, &stress, case.friction, case.dilatancy, h).unwrap();
+            let tangent = |h: f64| {
+                rudnicki_rice_tangent(&el, &stress, case.friction, case.dilatancy, h).unwrap()
+            };
             if rot.is_some() {
-                let principal = rudnicki_rice_tangent(&el, &case.stress, case.friction, case.dilatancy, 0.1).unwrap();
+                let principal =
+                    rudnicki_rice_tangent(&el, &case.stress, case.friction, case.dilatancy, 0.1)
+                        .unwrap();
                 assert_relative_eq!(tangent(0.1), q * principal * q.transpose(), epsilon = 1e-12);
             }
             // At h_crit the minimum is 0; the non-symmetric tangent is handled.
             let at = search(&tangent(rr.hardening), &el);
-            assert!(at.det_ratio.abs() < 1e-12, "{frame}: ratio at h_crit {}", at.det_ratio);
+            assert!(
+                at.det_ratio.abs() < 1e-12,
+                "{frame}: ratio at h_crit {}",
+                at.det_ratio
+            );
             let theta = at.normal_angle_deg(&axis);
             match case.theta_deg {
                 Some(t) => {
                     let exact = rr.angle.unwrap().to_degrees();
-                    assert!((theta - exact).abs() < 0.01, "{frame}: θ {theta} vs {exact}");
+                    assert!(
+                        (theta - exact).abs() < 0.01,
+                        "{frame}: θ {theta} vs {exact}"
+                    );
                     assert!((exact - t).abs() < 0.005);
                 }
                 None => {
@@ -76,7 +117,12 @@ fn rudnicki_rice_cases_match_closed_form() {
             let p_frame = rot.map_or(p, |r| rotate(&p, r.matrix()));
             let a = traction(&(el.stiffness() * p_frame), &at.normal);
             let m = (a - a.dot(&at.normal) * at.normal / (2.0 * (1.0 - el.poisson()))).normalize();
-            assert!(m.dot(&at.mode).abs() > 1.0 - 1e-9, "{frame}: mode {:?} vs {:?}", at.mode, m);
+            assert!(
+                m.dot(&at.mode).abs() > 1.0 - 1e-9,
+                "{frame}: mode {:?} vs {:?}",
+                at.mode,
+                m
+            );
             // Either side of h_crit: the exact minimum and its sign.
             for dh in [1e-3 * g, -1e-3 * g, 0.2 * g] {
                 let h = rr.hardening + dh;

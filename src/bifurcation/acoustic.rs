@@ -32,8 +32,30 @@ pub(crate) fn tensor_components(tangent: &Mandel4) -> Matrix6<f64> {
 /// `D_M` need not be symmetric (non-associated or algorithmic tangents); then `A` is not
 /// symmetric either. `n` is used as given (it is not normalised), so `A` is quadratic in `n`.
 pub fn acoustic_tensor(tangent: &Mandel4, normal: &Vector3<f64>) -> Matrix3<f64> {
-    let nt = n_matrix_transposed(normal);
-    nt * tensor_components(tangent) * nt.transpose()
+    // W⁻¹ folded into the n-matrix: its shear rows carry 1/√2.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let (x, y, z) = (normal[0], normal[1], normal[2]);
+    let nt = Matrix3x6::new(
+        x,
+        0.0,
+        0.0,
+        0.0,
+        h * z,
+        h * y, //
+        0.0,
+        y,
+        0.0,
+        h * z,
+        0.0,
+        h * x, //
+        0.0,
+        0.0,
+        z,
+        h * y,
+        h * x,
+        0.0,
+    );
+    nt * tangent * nt.transpose()
 }
 
 /// Determinant of the acoustic tensor of the unit normal `n / |n|`, relative to the elastic one
@@ -45,7 +67,11 @@ pub fn acoustic_tensor(tangent: &Mandel4, normal: &Vector3<f64>) -> Matrix3<f64>
 ///
 /// Equals 1 for the elastic tangent and changes sign at loss of ellipticity. A zero or
 /// non-finite normal gives NaN.
-pub fn det_ratio(tangent: &Mandel4, elasticity: &IsotropicElasticity, normal: &Vector3<f64>) -> f64 {
+pub fn det_ratio(
+    tangent: &Mandel4,
+    elasticity: &IsotropicElasticity,
+    normal: &Vector3<f64>,
+) -> f64 {
     let length = normal.norm();
     if !(length.is_finite() && length > 0.0) {
         return f64::NAN;
@@ -104,7 +130,7 @@ pub fn det_gradient(tangent: &Mandel4, normal: &Vector3<f64>) -> Vector3<f64> {
 /// smallest singular value, with the sign fixed by `m·n ≥ 0` (theory C.1, C.6 step 3).
 ///
 /// ```text
-/// A(n) m ≈ 0,   |m| = 1,   m·n ≥ 0   (canonical sign when m·n = 0)
+/// A(n) m ≈ 0,   |m| = 1,   m·n ≥ 0   (canonical sign when |m·n| ≤ 1e-8)
 /// ```
 ///
 /// For a symmetric `A` this is the eigenvector of the eigenvalue of smallest magnitude.
@@ -124,9 +150,10 @@ pub fn null_vector(acoustic: &Matrix3<f64>, normal: &Vector3<f64>) -> Option<Vec
         .unwrap_or(0);
     let m: Vector3<f64> = v_t.row(k).transpose();
     let along = m.dot(normal);
-    Some(if along > 1e-12 {
+    // Below 1e-8 the sign of m·n is round-off (shear bands have m·n = 0): use the canonical sign.
+    Some(if along > 1e-8 {
         m
-    } else if along < -1e-12 {
+    } else if along < -1e-8 {
         -m
     } else {
         canonical_sign(&m)
@@ -154,7 +181,9 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn nonsymmetric_tangent() -> Mandel4 {
-        Mandel4::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 4.0 + if i == j { 20.0 } else { 0.0 })
+        Mandel4::from_fn(|i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 4.0 + if i == j { 20.0 } else { 0.0 }
+        })
     }
 
     #[test]
@@ -163,7 +192,8 @@ mod tests {
         let el = IsotropicElasticity::new(2.0e11, 0.3).unwrap();
         let n = Vector3::new(0.3, -0.5, 0.8).normalize();
         let a = acoustic_tensor(&el.stiffness(), &n);
-        let expected = el.shear() * Matrix3::identity() + (el.lame() + el.shear()) * n * n.transpose();
+        let expected =
+            el.shear() * Matrix3::identity() + (el.lame() + el.shear()) * n * n.transpose();
         assert_relative_eq!(a, expected, max_relative = 1e-14, epsilon = 1e-3);
         assert_relative_eq!(det_ratio(&el.stiffness(), &el, &n), 1.0, epsilon = 1e-13);
         // Non-symmetric D: compare with the explicit 81-component contraction.
@@ -198,7 +228,11 @@ mod tests {
             assert_relative_eq!(g[p], fd, max_relative = 1e-7, epsilon = 1e-8);
         }
         let a = acoustic_tensor(&d, &n);
-        assert_relative_eq!(adjugate(&a) * a, a.determinant() * Matrix3::identity(), epsilon = 1e-9);
+        assert_relative_eq!(
+            adjugate(&a) * a,
+            a.determinant() * Matrix3::identity(),
+            epsilon = 1e-9
+        );
     }
 
     #[test]
@@ -225,6 +259,9 @@ mod tests {
         assert_eq!(null_vector(&Matrix3::zeros(), &n), Some(n));
         let el = IsotropicElasticity::new(1.0, 0.25).unwrap();
         assert!(det_ratio(&el.stiffness(), &el, &Vector3::zeros()).is_nan());
-        assert_eq!(canonical_sign(&Vector3::new(0.0, -1.0, 2.0)), Vector3::new(0.0, 1.0, -2.0));
+        assert_eq!(
+            canonical_sign(&Vector3::new(0.0, -1.0, 2.0)),
+            Vector3::new(0.0, 1.0, -2.0)
+        );
     }
 }

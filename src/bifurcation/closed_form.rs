@@ -33,7 +33,8 @@ pub fn rank_one_tangent(
     let qc = c.transpose() * yield_normal;
     let denominator = modulus + yield_normal.dot(&cp);
     let d = c - tensor::dyad(&cp, &qc) / denominator;
-    (denominator.abs() > 1e-12 * yield_normal.dot(&cp).abs() && d.iter().all(|v| v.is_finite())).then_some(d)
+    (denominator.abs() > 1e-12 * yield_normal.dot(&cp).abs() && d.iter().all(|v| v.is_finite()))
+        .then_some(d)
 }
 
 /// The exact critical plastic modulus of a rank-one tangent with coaxial `P`, `Q`, the critical
@@ -64,7 +65,11 @@ pub fn rank_one_critical_modulus(
     flow: &Mandel,
     yield_normal: &Mandel,
 ) -> Option<CriticalModulus> {
-    if !flow.iter().chain(yield_normal.iter()).all(|v| v.is_finite()) {
+    if !flow
+        .iter()
+        .chain(yield_normal.iter())
+        .all(|v| v.is_finite())
+    {
         return None;
     }
     let (g, lame, nu) = (elasticity.shear(), elasticity.lame(), elasticity.poisson());
@@ -153,7 +158,11 @@ pub fn unit_deviator(stress: &Mandel) -> Option<Mandel> {
 /// ```
 ///
 /// `None` for a hydrostatic stress or `H = −2G`.
-pub fn j2_tangent(elasticity: &IsotropicElasticity, stress: &Mandel, hardening: f64) -> Option<Mandel4> {
+pub fn j2_tangent(
+    elasticity: &IsotropicElasticity,
+    stress: &Mandel,
+    hardening: f64,
+) -> Option<Mandel4> {
     let n = unit_deviator(stress)?;
     rank_one_tangent(elasticity, &n, &n, hardening)
 }
@@ -185,7 +194,11 @@ pub fn j2_critical_angle(poisson: f64, stress: &Mandel) -> Option<f64> {
 /// ```text
 /// P = N̂/√2 + (β/3) I,   Q = N̂/√2 + (μ/3) I     (μ: friction, β: dilatancy)
 /// ```
-pub fn rudnicki_rice_directions(stress: &Mandel, friction: f64, dilatancy: f64) -> Option<(Mandel, Mandel)> {
+pub fn rudnicki_rice_directions(
+    stress: &Mandel,
+    friction: f64,
+    dilatancy: f64,
+) -> Option<(Mandel, Mandel)> {
     let n = unit_deviator(stress)? / std::f64::consts::SQRT_2;
     let i = tensor::identity();
     Some((n + dilatancy / 3.0 * i, n + friction / 3.0 * i))
@@ -285,9 +298,17 @@ mod tests {
     fn j2_closed_form_works() {
         // Theory C.3 table (ν = 0.3): H_crit/E and θ.
         let el = IsotropicElasticity::new(1.0, 0.3).unwrap();
-        assert_relative_eq!(j2_critical_hardening(&el, &uniaxial()).unwrap(), -1.0 / 6.0, epsilon = 1e-15);
+        assert_relative_eq!(
+            j2_critical_hardening(&el, &uniaxial()).unwrap(),
+            -1.0 / 6.0,
+            epsilon = 1e-15
+        );
         let theta = j2_critical_angle(0.3, &uniaxial()).unwrap().to_degrees();
-        assert_relative_eq!(theta, (1.3_f64 / 1.7).sqrt().atan().to_degrees(), epsilon = 1e-12);
+        assert_relative_eq!(
+            theta,
+            (1.3_f64 / 1.7).sqrt().atan().to_degrees(),
+            epsilon = 1e-12
+        );
         assert!((theta - 41.17).abs() < 0.005);
         let generic = tensor::from_components([1.0, 0.3, -0.2, 0.0, 0.0, 0.0]);
         assert!((j2_critical_hardening(&el, &generic).unwrap() + 0.006116).abs() < 5e-7);
@@ -295,7 +316,11 @@ mod tests {
         // The simplex enumeration of C.2 gives the same H_crit and θ.
         let n = unit_deviator(&generic).unwrap();
         let crit = rank_one_critical_modulus(&el, &n, &n).unwrap();
-        assert_relative_eq!(crit.modulus, j2_critical_hardening(&el, &generic).unwrap(), epsilon = 1e-14);
+        assert_relative_eq!(
+            crit.modulus,
+            j2_critical_hardening(&el, &generic).unwrap(),
+            epsilon = 1e-14
+        );
         assert_relative_eq!(
             crit.normal.x.abs().acos(),
             j2_critical_angle(0.3, &generic).unwrap(),
@@ -322,7 +347,11 @@ mod tests {
         ];
         for (stress, mu, beta, h_over_g, theta) in cases {
             let rr = rudnicki_rice_critical(&el, &stress, mu, beta).unwrap();
-            assert!((rr.hardening / g - h_over_g).abs() < 1e-5, "{} vs {h_over_g}", rr.hardening / g);
+            assert!(
+                (rr.hardening / g - h_over_g).abs() < 1e-5,
+                "{} vs {h_over_g}",
+                rr.hardening / g
+            );
             match theta {
                 Some(t) => assert!((rr.angle.unwrap().to_degrees() - t).abs() < 0.005),
                 None => {
@@ -331,7 +360,11 @@ mod tests {
                 }
             }
             let (p, q) = rudnicki_rice_directions(&stress, mu, beta).unwrap();
-            assert_relative_eq!(q.dot(&(el.stiffness() * p)), g + el.bulk() * mu * beta, epsilon = 1e-14);
+            assert_relative_eq!(
+                q.dot(&(el.stiffness() * p)),
+                g + el.bulk() * mu * beta,
+                epsilon = 1e-14
+            );
             let crit = rank_one_critical_modulus(&el, &p, &q).unwrap();
             assert_relative_eq!(crit.modulus, rr.hardening, epsilon = 1e-13);
         }

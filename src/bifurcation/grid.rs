@@ -27,8 +27,13 @@ pub fn spherical_normal(polar: f64, azimuth: f64) -> Vector3<f64> {
 /// With `Δ = 1°` this evaluates 90 × 360 = 32,400 determinants (the pole, where every φ gives
 /// the same normal, is left out and the equator is included). A step that is not in
 /// (0°, 90°] or not finite gives a NaN result.
-pub fn grid_search(tangent: &Mandel4, elasticity: &IsotropicElasticity, step_deg: f64) -> Localization {
-    if !(step_deg.is_finite() && step_deg > 0.0 && step_deg <= 90.0) || !is_finite(tangent) {
+pub fn grid_search(
+    tangent: &Mandel4,
+    elasticity: &IsotropicElasticity,
+    step_deg: f64,
+) -> Localization {
+    let valid_step = step_deg.is_finite() && step_deg > 0.0 && step_deg <= 90.0;
+    if !valid_step || !is_finite(tangent) {
         return Localization::undefined(0);
     }
     let n_polar = (90.0 / step_deg).round().max(1.0) as usize;
@@ -102,13 +107,14 @@ mod tests {
     fn grid_search_handles_errors() {
         let el = IsotropicElasticity::new(1.0, 0.3).unwrap();
         assert!(grid_search(&el.stiffness(), &el, 0.0).det_ratio.is_nan());
-        assert!(grid_search(&el.stiffness(), &el, f64::NAN).det_ratio.is_nan());
+        assert!(grid_search(&el.stiffness(), &el, f64::NAN)
+            .det_ratio
+            .is_nan());
         assert!(grid_search(&el.stiffness(), &el, 120.0).det_ratio.is_nan());
     }
 
     #[test]
     fn hemisphere_field_works() {
-        let el = IsotropicElasticity::new(1.0, 0.3).unwrap();
         let auxetic = IsotropicElasticity::new(1.0, -0.3).unwrap();
         let mut d = auxetic.stiffness();
         d[(2, 2)] -= 0.5 * auxetic.p_wave();
@@ -117,7 +123,9 @@ mod tests {
         // Pole row: n = e3, the softened direction.
         assert_relative_eq!(field[0].2, 0.5, epsilon = 1e-12);
         assert_relative_eq!(field[79].0, std::f64::consts::FRAC_PI_2, epsilon = 1e-15);
-        assert!(field.iter().all(|&(_, _, g)| (0.5 - 1e-12..=1.0 + 1e-12).contains(&g)));
+        assert!(field
+            .iter()
+            .all(|&(_, _, g)| (0.5 - 1e-12..=1.0 + 1e-12).contains(&g)));
     }
 
     #[test]

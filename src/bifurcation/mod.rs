@@ -133,8 +133,16 @@ mod tests {
         };
         assert!(loc.is_opening());
         assert_relative_eq!(loc.opening_fraction(), 1.0, epsilon = 1e-15);
-        assert_relative_eq!(loc.normal_angle_deg(&Vector3::x()), 0.6_f64.acos().to_degrees(), epsilon = 1e-12);
-        assert_relative_eq!(loc.normal_angle_deg(&-Vector3::x()), 0.6_f64.acos().to_degrees(), epsilon = 1e-12);
+        assert_relative_eq!(
+            loc.normal_angle_deg(&Vector3::x()),
+            0.6_f64.acos().to_degrees(),
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            loc.normal_angle_deg(&-Vector3::x()),
+            0.6_f64.acos().to_degrees(),
+            epsilon = 1e-12
+        );
         let shear = Localization {
             mode: Vector3::new(-0.8, 0.6, 0.0),
             ..loc

@@ -193,7 +193,11 @@ mod tests {
         let r = derivative_polynomial(&a, &b);
         for t in [0.1, -0.6, 1.2] {
             let x: f64 = f64::tan(t);
-            let poly: f64 = r.iter().enumerate().map(|(p, c)| c * x.powi(p as i32)).sum();
+            let poly: f64 = r
+                .iter()
+                .enumerate()
+                .map(|(p, c)| c * x.powi(p as i32))
+                .sum();
             let direct: f64 = (1..=3)
                 .map(|k| {
                     let w = 2.0 * k as f64;
@@ -219,21 +223,35 @@ mod tests {
         let mut d = el.stiffness();
         d[(1, 1)] -= delta;
         let loc = search_plane(&d, &el);
-        assert_relative_eq!(loc.normal.y.powi(2), m / (2.0 * (lame + g)), epsilon = 1e-12);
-        assert_relative_eq!(loc.det_ratio, 1.0 - delta * m / (4.0 * g * (lame + g)), epsilon = 1e-14);
+        assert_relative_eq!(
+            loc.normal.y.powi(2),
+            m / (2.0 * (lame + g)),
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            loc.det_ratio,
+            1.0 - delta * m / (4.0 * g * (lame + g)),
+            epsilon = 1e-14
+        );
         // With λ < 0 (ν < 0) the cone closes onto n = e2, the t = 90° root at x = ∞.
         let auxetic = IsotropicElasticity::new(1.0, -0.3).unwrap();
         let mut d = auxetic.stiffness();
         d[(1, 1)] -= delta;
         let loc = search_plane(&d, &auxetic);
         assert_relative_eq!(loc.normal, Vector3::y(), epsilon = 1e-12);
-        assert_relative_eq!(loc.det_ratio, 1.0 - delta / auxetic.p_wave(), epsilon = 1e-14);
+        assert_relative_eq!(
+            loc.det_ratio,
+            1.0 - delta / auxetic.p_wave(),
+            epsilon = 1e-14
+        );
     }
 
     #[test]
     fn search_plane_handles_errors() {
         let el = IsotropicElasticity::new(1.0, 0.3).unwrap();
-        assert!(search_plane(&Mandel4::from_element(f64::NAN), &el).det_ratio.is_nan());
+        assert!(search_plane(&Mandel4::from_element(f64::NAN), &el)
+            .det_ratio
+            .is_nan());
         assert!(root_real_parts(&[0.0; 7]).is_empty());
         assert!(root_real_parts(&[3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).is_empty());
     }

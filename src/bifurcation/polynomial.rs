@@ -66,27 +66,68 @@ impl Homogeneous {
     }
 }
 
+impl Homogeneous {
+    /// Partial derivative with respect to `n_var` (degree drops by one).
+    fn derivative(&self, var: usize) -> Self {
+        let mut r = Self::zero(self.degree.saturating_sub(1));
+        for a in 0..=self.degree {
+            for b in 0..=self.degree - a {
+                let c = self.degree - a - b;
+                let x = self.c[a][b];
+                match var {
+                    0 if a > 0 => r.c[a - 1][b] += a as f64 * x,
+                    1 if b > 0 => r.c[a][b - 1] += b as f64 * x,
+                    2 if c > 0 => r.c[a][b] += c as f64 * x,
+                    _ => {}
+                }
+            }
+        }
+        r
+    }
+
+    /// Coefficients flattened in (a, b) order (the layout of `derivatives`).
+    fn flatten<const N: usize>(&self) -> [f64; N] {
+        let mut out = [0.0; N];
+        let mut t = 0;
+        for a in 0..=self.degree {
+            for b in 0..=self.degree - a {
+                out[t] = self.c[a][b];
+                t += 1;
+            }
+        }
+        out
+    }
+}
+
 /// The acoustic determinant `det A(n)` of one tangent as a sextic form, divided by a scale so
 /// that its largest coefficient has magnitude 1 (this makes every tolerance scale-free).
 ///
 /// ```text
-/// det A(n) = scale · Σ_{t=1..28} c_t n1^a_t n2^b_t n3^c_t,   a_t + b_t + c_t = 6
+/// det A(n) = scale · p(n),   p(n) = Σ_{a+b≤6} c_ab n1^a n2^b n3^(6−a−b)
 /// A_ik(n) = Σ_{j,l} D_ijkl n_j n_l
 /// ```
+///
+/// Values come from the 3×3 determinant of the quadratic entries (cheapest); gradients and
+/// Hessians from the precomputed derivative polynomials of `p`.
 #[derive(Debug, Clone)]
 pub(crate) struct DeterminantForm {
-    coefficients: [f64; 28],
-    exponents: [[usize; 3]; 28],
-    /// `det A(n) = scale · value(n)`; 0 for a zero tangent.
+    /// `A_ik(n) · scale^(−1/3)` as coefficients of (n1², n2², n3², n2n3, n1n3, n1n2), row-major ik.
+    entries: [[f64; 6]; 9],
+    gradient: [[f64; 21]; 3],
+    hessian: [[f64; 15]; 6],
+    /// `det A(n) = scale · p(n)`; 0 for a zero tangent.
     pub scale: f64,
 }
+
+/// Index pairs of the Hessian's upper triangle.
+const HESSIAN_PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
 
 impl DeterminantForm {
     /// Builds the sextic of `det A(n)` for a Mandel tangent (any, symmetric or not).
     pub fn new(tangent: &Mandel4) -> Self {
         let full = to_full4(tangent);
-        let mut entries = [[Homogeneous::zero(2); 3]; 3];
-        for (i, row) in entries.iter_mut().enumerate() {
+        let mut quadratic = [[Homogeneous::zero(2); 3]; 3];
+        for (i, row) in quadratic.iter_mut().enumerate() {
             for (k, entry) in row.iter_mut().enumerate() {
                 for j in 0..3 {
                     for l in 0..3 {
@@ -98,31 +139,42 @@ impl DeterminantForm {
                 }
             }
         }
-        let a = &entries;
+        let a = &quadratic;
         let minor = |r0: usize, r1: usize, c0: usize, c1: usize| {
             a[r0][c0].mul(&a[r1][c1]).sub(&a[r0][c1].mul(&a[r1][c0]))
         };
-        let det = a[0][0]
+        let mut det = a[0][0]
             .mul(&minor(1, 2, 1, 2))
             .sub(&a[0][1].mul(&minor(1, 2, 0, 2)))
             .add(&a[0][2].mul(&minor(1, 2, 0, 1)));
-        let mut coefficients = [0.0; 28];
-        let mut exponents = [[0usize; 3]; 28];
-        let mut t = 0;
-        for a_exp in 0..=6 {
-            for b_exp in 0..=6 - a_exp {
-                coefficients[t] = det.c[a_exp][b_exp];
-                exponents[t] = [a_exp, b_exp, 6 - a_exp - b_exp];
-                t += 1;
+        let scale = det.c.iter().flatten().fold(0.0_f64, |m, c| m.max(c.abs()));
+        let normalised = scale > 0.0 && scale.is_finite();
+        if normalised {
+            det.c.iter_mut().flatten().for_each(|c| *c /= scale);
+        }
+        let entry_scale = if normalised {
+            scale.cbrt().recip()
+        } else {
+            1.0
+        };
+        // Monomial slots of (n1², n2², n3², n2n3, n1n3, n1n2) in the dense [a][b] layout.
+        let slots = [(2, 0), (0, 2), (0, 0), (0, 1), (1, 0), (1, 1)];
+        let mut entries = [[0.0; 6]; 9];
+        for i in 0..3 {
+            for k in 0..3 {
+                for (m, &(pa, pb)) in slots.iter().enumerate() {
+                    entries[3 * i + k][m] = quadratic[i][k].c[pa][pb] * entry_scale;
+                }
             }
         }
-        let scale = coefficients.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
-        if scale > 0.0 && scale.is_finite() {
-            coefficients.iter_mut().for_each(|c| *c /= scale);
-        }
+        let first: [Homogeneous; 3] = std::array::from_fn(|v| det.derivative(v));
         Self {
-            coefficients,
-            exponents,
+            entries,
+            gradient: std::array::from_fn(|v| first[v].flatten::<21>()),
+            hessian: std::array::from_fn(|h| {
+                let (q, r) = HESSIAN_PAIRS[h];
+                first[q].derivative(r).flatten::<15>()
+            }),
             scale,
         }
     }
@@ -138,56 +190,55 @@ impl DeterminantForm {
     }
 
     /// Scaled determinant `det A(n) / scale` at any (not necessarily unit) `n`.
+    #[inline]
     pub fn value(&self, n: &Vector3<f64>) -> f64 {
-        let p = Self::powers(n);
-        self.coefficients
-            .iter()
-            .zip(self.exponents.iter())
-            .map(|(c, e)| c * p[0][e[0]] * p[1][e[1]] * p[2][e[2]])
-            .sum()
+        let (x, y, z) = (n[0], n[1], n[2]);
+        let mono = [x * x, y * y, z * z, y * z, x * z, x * y];
+        let a: [f64; 9] = std::array::from_fn(|e| {
+            let c = &self.entries[e];
+            c[0] * mono[0]
+                + c[1] * mono[1]
+                + c[2] * mono[2]
+                + c[3] * mono[3]
+                + c[4] * mono[4]
+                + c[5] * mono[5]
+        });
+        a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6])
+            + a[2] * (a[3] * a[7] - a[4] * a[6])
     }
 
     /// Scaled value, gradient and Hessian of the sextic at `n` (Euclidean derivatives in R³).
     pub fn derivatives(&self, n: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
         let p = Self::powers(n);
-        // d^k/dx^k x^e = e!/(e−k)! x^(e−k); the table holds x^(e−k) and zero if e < k.
-        let pw = |i: usize, e: usize, k: usize| -> f64 {
-            if e < k {
-                0.0
-            } else {
-                let f = match k {
-                    0 => 1.0,
-                    1 => e as f64,
-                    _ => (e * (e - 1)) as f64,
-                };
-                f * p[i][e - k]
-            }
-        };
-        let mut value = 0.0;
-        let mut gradient = Vector3::zeros();
-        let mut hessian = Matrix3::zeros();
-        for (c, e) in self.coefficients.iter().zip(self.exponents.iter()) {
-            if *c == 0.0 {
-                continue;
-            }
-            value += c * p[0][e[0]] * p[1][e[1]] * p[2][e[2]];
-            for q in 0..3 {
-                let mut k = [0usize; 3];
-                k[q] = 1;
-                gradient[q] += c * pw(0, e[0], k[0]) * pw(1, e[1], k[1]) * pw(2, e[2], k[2]);
-                for r in q..3 {
-                    let mut k = [0usize; 3];
-                    k[q] += 1;
-                    k[r] += 1;
-                    let h = c * pw(0, e[0], k[0]) * pw(1, e[1], k[1]) * pw(2, e[2], k[2]);
-                    hessian[(q, r)] += h;
-                    if r != q {
-                        hessian[(r, q)] += h;
-                    }
-                }
+        let mut quartic = [0.0; 15];
+        let mut quintic = [0.0; 21];
+        let mut t = 0;
+        for a in 0..=4 {
+            for b in 0..=4 - a {
+                quartic[t] = p[0][a] * p[1][b] * p[2][4 - a - b];
+                t += 1;
             }
         }
-        (value, gradient, hessian)
+        t = 0;
+        for a in 0..=5 {
+            for b in 0..=5 - a {
+                quintic[t] = p[0][a] * p[1][b] * p[2][5 - a - b];
+                t += 1;
+            }
+        }
+        let dot = |c: &[f64], m: &[f64]| c.iter().zip(m).map(|(x, y)| x * y).sum::<f64>();
+        let gradient = Vector3::new(
+            dot(&self.gradient[0], &quintic),
+            dot(&self.gradient[1], &quintic),
+            dot(&self.gradient[2], &quintic),
+        );
+        let mut hessian = Matrix3::zeros();
+        for (h, &(q, r)) in HESSIAN_PAIRS.iter().enumerate() {
+            let value = dot(&self.hessian[h], &quartic);
+            hessian[(q, r)] = value;
+            hessian[(r, q)] = value;
+        }
+        (self.value(n), gradient, hessian)
     }
 }
 
@@ -215,7 +266,12 @@ mod tests {
             let (v, g, h) = form.derivatives(&n);
             assert_relative_eq!(form.value(&n) * form.scale, direct, max_relative = 1e-12);
             assert_relative_eq!(v * form.scale, direct, max_relative = 1e-12);
-            assert_relative_eq!(g * form.scale, det_gradient(&d, &n), max_relative = 1e-11, epsilon = 1e-9);
+            assert_relative_eq!(
+                g * form.scale,
+                det_gradient(&d, &n),
+                max_relative = 1e-11,
+                epsilon = 1e-9
+            );
             let step = 1e-6;
             for q in 0..3 {
                 let mut e = Vector3::zeros();

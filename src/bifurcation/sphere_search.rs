@@ -29,7 +29,7 @@ pub const CANDIDATE_SEPARATION_DEG: f64 = 20.0;
 const MAX_ITERATIONS: usize = 40;
 /// Newton stops once an accepted step is shorter than this (radians); the error in the
 /// minimum value is then of order the curvature times its square.
-const STEP_TOLERANCE: f64 = 1e-9;
+const STEP_TOLERANCE: f64 = 1e-7;
 /// Curvatures below this (relative to the largest sextic coefficient) are treated as flat.
 const CURVATURE_FLOOR: f64 = 1e-8;
 /// Sample values within this fraction of the sample range count as ties (broken by index),
@@ -42,19 +42,22 @@ const TIE_FRACTION: f64 = 1e-9;
 /// z_i = (i + ½)/n,   φ_i = i · π(3 − √5),   n_i = (√(1−z_i²) cos φ_i, √(1−z_i²) sin φ_i, z_i)
 /// ```
 pub fn fibonacci_hemisphere(n: usize) -> impl Iterator<Item = Vector3<f64>> {
-    let golden = std::f64::consts::PI * (3.0 - 5.0_f64.sqrt());
-    let (cg, sg) = (golden.cos(), golden.sin());
+    let (cg, sg) = golden_rotation();
     let count = n.max(1) as f64;
     (0..n).scan((1.0_f64, 0.0_f64), move |(c, s), i| {
         let z = (i as f64 + 0.5) / count;
         let r = (1.0 - z * z).sqrt();
         let point = Vector3::new(r * *c, r * *s, z);
-        // Rotation recurrence instead of cos/sin per point; drift over a few hundred steps is ~1e-14.
-        let (c_next, s_next) = (*c * cg - *s * sg, *s * cg + *c * sg);
-        *c = c_next;
-        *s = s_next;
+        (*c, *s) = (*c * cg - *s * sg, *s * cg + *c * sg);
         Some(point)
     })
+}
+
+/// `(cos, sin)` of the golden angle `π(3 − √5)`; the azimuths follow by rotation (a
+/// recurrence instead of cos/sin per point; the drift over a few hundred steps is ~1e-14).
+fn golden_rotation() -> (f64, f64) {
+    let golden = std::f64::consts::PI * (3.0 - 5.0_f64.sqrt());
+    (golden.cos(), golden.sin())
 }
 
 /// Orthonormal tangent basis at the unit vector `n`, deterministic.
@@ -153,8 +156,14 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
         return Localization::at_normal(tangent, elasticity, &Vector3::x(), 1);
     }
     let mut samples = [(0.0_f64, Vector3::zeros()); FIBONACCI_POINTS];
-    for (slot, n) in samples.iter_mut().zip(fibonacci_hemisphere(FIBONACCI_POINTS)) {
+    let (cg, sg) = golden_rotation();
+    let (mut c, mut s) = (1.0_f64, 0.0_f64);
+    for (i, slot) in samples.iter_mut().enumerate() {
+        let z = (i as f64 + 0.5) / FIBONACCI_POINTS as f64;
+        let r = (1.0 - z * z).sqrt();
+        let n = Vector3::new(r * c, r * s, z);
         *slot = (form.value(&n), n);
+        (c, s) = (c * cg - s * sg, s * cg + c * sg);
     }
     let mut evaluations = FIBONACCI_POINTS;
     let (low, high) = samples
@@ -213,7 +222,8 @@ pub fn evaluate_normal(
     normal: &Vector3<f64>,
 ) -> Localization {
     let length = normal.norm();
-    if !(length.is_finite() && length > 0.0) || !is_finite(tangent) {
+    let valid_normal = length.is_finite() && length > 0.0;
+    if !valid_normal || !is_finite(tangent) {
         return Localization::undefined(0);
     }
     Localization::at_normal(tangent, elasticity, &(normal / length), 1)
@@ -255,9 +265,17 @@ mod tests {
         let mut d = el.stiffness();
         d[(1, 1)] -= delta;
         let loc = search(&d, &el);
-        assert_relative_eq!(loc.det_ratio, 1.0 - delta * m / (4.0 * g * (lame + g)), epsilon = 1e-13);
+        assert_relative_eq!(
+            loc.det_ratio,
+            1.0 - delta * m / (4.0 * g * (lame + g)),
+            epsilon = 1e-13
+        );
         assert_relative_eq!(loc.normal.y.powi(2), m / (2.0 * (lame + g)), epsilon = 1e-9);
-        assert_relative_eq!(loc.det_ratio, det_ratio(&d, &el, &loc.normal), epsilon = 1e-15);
+        assert_relative_eq!(
+            loc.det_ratio,
+            det_ratio(&d, &el, &loc.normal),
+            epsilon = 1e-15
+        );
         let a = crate::bifurcation::acoustic_tensor(&d, &loc.normal);
         let smallest = a.singular_values().min();
         assert_relative_eq!((a * loc.mode).norm(), smallest, max_relative = 1e-10);
@@ -275,7 +293,9 @@ mod tests {
         let zero = search(&Mandel4::zeros(), &el);
         assert_eq!(zero.det_ratio, 0.0);
         assert!(zero.normal.iter().all(|v| v.is_finite()));
-        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros()).det_ratio.is_nan());
+        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros())
+            .det_ratio
+            .is_nan());
         assert!(evaluate_normal(&d, &el, &Vector3::x()).det_ratio.is_nan());
     }
 }
