@@ -18,6 +18,7 @@ use super::{is_finite, Localization};
 use crate::elasticity::IsotropicElasticity;
 use crate::tensor::Mandel4;
 use nalgebra::{Matrix3, Vector2, Vector3};
+use std::sync::OnceLock;
 
 /// Number of Fibonacci points on the hemisphere in the coarse sampling (spacing ≈ 11°).
 pub const FIBONACCI_POINTS: usize = 200;
@@ -60,6 +61,23 @@ fn golden_rotation() -> (f64, f64) {
     (golden.cos(), golden.sin())
 }
 
+/// The coarse sampling points, computed once: an immutable, deterministic table (like a
+/// quadrature rule), shared read-only by all threads. Generating them per call (a square root
+/// per point) costs about as much as evaluating the determinants.
+fn sample_points() -> &'static [Vector3<f64>; FIBONACCI_POINTS] {
+    static POINTS: OnceLock<[Vector3<f64>; FIBONACCI_POINTS]> = OnceLock::new();
+    POINTS.get_or_init(|| {
+        let mut points = [Vector3::zeros(); FIBONACCI_POINTS];
+        for (slot, n) in points
+            .iter_mut()
+            .zip(fibonacci_hemisphere(FIBONACCI_POINTS))
+        {
+            *slot = n;
+        }
+        points
+    })
+}
+
 /// Orthonormal tangent basis at the unit vector `n`, deterministic.
 fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let k = (0..3)
@@ -87,12 +105,23 @@ fn newton_step(
         t1.dot(&(h * t2)),
         t2.dot(&(h * t2)) - 6.0 * v,
     );
-    // Eigen-decomposition of the symmetric 2×2 [[a, b], [b, c]].
+    // Eigen-decomposition of the symmetric 2×2 [[a, b], [b, c]] (no trigonometry).
     let mean = 0.5 * (a + c);
-    let spread = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let angle = 0.5 * (2.0 * b).atan2(a - c);
-    let upper = Vector2::new(angle.cos(), angle.sin());
-    let lower = Vector2::new(-angle.sin(), angle.cos());
+    let half = 0.5 * (a - c);
+    let spread = half.hypot(b);
+    // Eigenvector of the larger eigenvalue: (half + spread, b) or (b, spread − half), whichever
+    // is better conditioned.
+    let upper = if half >= 0.0 {
+        Vector2::new(half + spread, b)
+    } else {
+        Vector2::new(b, spread - half)
+    };
+    let upper = if upper.norm() > 0.0 {
+        upper.normalize()
+    } else {
+        Vector2::x()
+    };
+    let lower = Vector2::new(-upper.y, upper.x);
     let mut s = Vector2::zeros();
     for (lambda, dir) in [(mean - spread, lower), (mean + spread, upper)] {
         // Saddle-free Newton: divide by |λ|, so negative curvature still gives descent, but a
@@ -156,14 +185,8 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
         return Localization::at_normal(tangent, elasticity, &Vector3::x(), 1);
     }
     let mut samples = [(0.0_f64, Vector3::zeros()); FIBONACCI_POINTS];
-    let (cg, sg) = golden_rotation();
-    let (mut c, mut s) = (1.0_f64, 0.0_f64);
-    for (i, slot) in samples.iter_mut().enumerate() {
-        let z = (i as f64 + 0.5) / FIBONACCI_POINTS as f64;
-        let r = (1.0 - z * z).sqrt();
-        let n = Vector3::new(r * c, r * s, z);
-        *slot = (form.value(&n), n);
-        (c, s) = (c * cg - s * sg, s * cg + c * sg);
+    for (slot, n) in samples.iter_mut().zip(sample_points().iter()) {
+        *slot = (form.value(n), *n);
     }
     let mut evaluations = FIBONACCI_POINTS;
     let (low, high) = samples
@@ -175,26 +198,26 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
     let separation = CANDIDATE_SEPARATION_DEG.to_radians().cos();
 
     let mut starts: [Option<Vector3<f64>>; CANDIDATES] = [None; CANDIDATES];
-    for k in 0..CANDIDATES {
-        let free = |n: &Vector3<f64>| {
-            starts[..k]
-                .iter()
-                .flatten()
-                .all(|c| c.dot(n).abs() < separation)
-        };
+    let mut blocked = [false; FIBONACCI_POINTS];
+    for start in starts.iter_mut() {
         let best = samples
             .iter()
-            .filter(|(_, n)| free(n))
-            .map(|(v, _)| *v)
-            .fold(f64::INFINITY, f64::min);
+            .zip(blocked.iter())
+            .filter(|(_, &b)| !b)
+            .fold(f64::INFINITY, |m, ((v, _), _)| m.min(*v));
         if !best.is_finite() {
             break;
         }
-        // First (lowest index) sample within the tie band of the best free value.
-        starts[k] = samples
-            .iter()
-            .find(|(v, n)| *v <= best + tie && free(n))
-            .map(|(_, n)| *n);
+        // First (lowest index) free sample within the tie band of the best free value.
+        let Some(k) = (0..FIBONACCI_POINTS).find(|&i| !blocked[i] && samples[i].0 <= best + tie)
+        else {
+            break;
+        };
+        let chosen = samples[k].1;
+        *start = Some(chosen);
+        for (b, (_, n)) in blocked.iter_mut().zip(samples.iter()) {
+            *b |= chosen.dot(n).abs() >= separation;
+        }
     }
 
     let mut best: Option<(Vector3<f64>, f64)> = None;
