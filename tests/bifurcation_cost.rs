@@ -168,3 +168,51 @@ fn search_is_deterministic_and_scale_free() {
         );
     }
 }
+
+/// Deterministic pseudo-random numbers in [−1, 1) (64-bit LCG, high bits).
+fn lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+#[test]
+fn search_never_misses_on_random_tangents() {
+    // Random non-symmetric perturbations of the elastic stiffness, strong enough to put the
+    // minimum anywhere (and often below zero): the search must reach the brute-force minimum.
+    let el = IsotropicElasticity::new(2.07e11, 0.3).unwrap();
+    let mut state = 12345u64;
+    let mut worst: f64 = f64::NEG_INFINITY;
+    for case in 0..60 {
+        let amplitude = [0.1, 0.3, 0.6][case % 3] * el.young();
+        let d = el.stiffness() + Mandel4::from_fn(|_, _| amplitude * lcg(&mut state));
+        let loc = search(&d, &el);
+        let brute = brute_force(&d, &el);
+        worst = worst.max(loc.det_ratio - brute);
+        assert!(
+            loc.det_ratio <= brute + 1e-12,
+            "case {case}: search {} > brute force {brute}",
+            loc.det_ratio
+        );
+        assert!(loc.evaluations <= 3_240);
+    }
+    println!("worst search − brute force over 60 random tangents: {worst:.2e}");
+}
+
+#[test]
+fn search_handles_degenerate_tangents() {
+    // det A ≡ 0 for every n (no shear stiffness): any normal is critical; the result is
+    // deterministic and finite.
+    let el = IsotropicElasticity::new(2.07e11, 0.3).unwrap();
+    let i = voidlab::tensor::identity();
+    let fluid = el.bulk() * voidlab::tensor::dyad(&i, &i);
+    let loc = search(&fluid, &el);
+    assert!(loc.det_ratio.abs() < 1e-15);
+    assert!(loc
+        .normal
+        .iter()
+        .chain(loc.mode.iter())
+        .all(|v| v.is_finite()));
+    assert_eq!(loc, search(&fluid, &el));
+}
