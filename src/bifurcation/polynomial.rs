@@ -1,102 +1,114 @@
 //! `det A(n)` as an explicit homogeneous sextic polynomial in the normal (theory C.6).
 //!
 //! Each entry of `A(n)` is a quadratic form in `n`, so `det A(n)` is a homogeneous polynomial
-//! of degree 6 with 28 coefficients. Building it once per tangent (a few hundred flops) gives
-//! exact values, gradients and Hessians at ~100 flops per point, which makes a Newton method
-//! on the unit sphere cheap and quadratically convergent.
+//! of degree 6 with 28 coefficients. Building it once per tangent (about 500 multiply-adds)
+//! gives exact values, gradients and Hessians at ~100 flops per point, which makes a Newton
+//! method on the unit sphere cheap and quadratically convergent.
+//!
+//! Homogeneous polynomials of degree d are stored densely in the order
+//! `for a in 0..=d { for b in 0..=d−a { n1^a n2^b n3^(d−a−b) } }`, i.e. at index
+//! `a(2d+3−a)/2 + b`.
 
-use crate::tensor::{to_full4, Mandel4};
+use crate::tensor::{Mandel4, MANDEL_WEIGHTS};
 use nalgebra::{Matrix3, Vector3};
 
-/// A homogeneous polynomial of degree ≤ 6 in (n1, n2, n3), dense in the exponents of n1, n2.
-///
-/// ```text
-/// p(n) = Σ_{a+b ≤ d} c[a][b] n1^a n2^b n3^(d−a−b)
-/// ```
-#[derive(Debug, Clone, Copy)]
-struct Homogeneous {
-    degree: usize,
-    c: [[f64; 7]; 7],
+/// Index of the monomial `n1^a n2^b n3^(d−a−b)` in a dense homogeneous polynomial of degree d.
+const fn index(d: usize, a: usize, b: usize) -> usize {
+    a * (2 * d + 3 - a) / 2 + b
 }
 
-impl Homogeneous {
-    fn zero(degree: usize) -> Self {
-        Self {
-            degree,
-            c: [[0.0; 7]; 7],
+/// Exponents (a, b) of every monomial of degree `D`, in storage order.
+const fn exponents<const D: usize, const N: usize>() -> [(usize, usize); N] {
+    let mut out = [(0, 0); N];
+    let mut a = 0;
+    while a <= D {
+        let mut b = 0;
+        while b <= D - a {
+            out[index(D, a, b)] = (a, b);
+            b += 1;
         }
+        a += 1;
     }
-
-    fn mul(&self, other: &Self) -> Self {
-        let mut r = Self::zero(self.degree + other.degree);
-        for a1 in 0..=self.degree {
-            for b1 in 0..=self.degree - a1 {
-                let x = self.c[a1][b1];
-                if x == 0.0 {
-                    continue;
-                }
-                for a2 in 0..=other.degree {
-                    for b2 in 0..=other.degree - a2 {
-                        r.c[a1 + a2][b1 + b2] += x * other.c[a2][b2];
-                    }
-                }
-            }
-        }
-        r
-    }
-
-    fn sub(&self, other: &Self) -> Self {
-        let mut r = *self;
-        for a in 0..7 {
-            for b in 0..7 {
-                r.c[a][b] -= other.c[a][b];
-            }
-        }
-        r
-    }
-
-    fn add(&self, other: &Self) -> Self {
-        let mut r = *self;
-        for a in 0..7 {
-            for b in 0..7 {
-                r.c[a][b] += other.c[a][b];
-            }
-        }
-        r
-    }
+    out
 }
 
-impl Homogeneous {
-    /// Partial derivative with respect to `n_var` (degree drops by one).
-    fn derivative(&self, var: usize) -> Self {
-        let mut r = Self::zero(self.degree.saturating_sub(1));
-        for a in 0..=self.degree {
-            for b in 0..=self.degree - a {
-                let c = self.degree - a - b;
-                let x = self.c[a][b];
-                match var {
-                    0 if a > 0 => r.c[a - 1][b] += a as f64 * x,
-                    1 if b > 0 => r.c[a][b - 1] += b as f64 * x,
-                    2 if c > 0 => r.c[a][b] += c as f64 * x,
-                    _ => {}
-                }
-            }
-        }
-        r
-    }
+const E4: [(usize, usize); 15] = exponents::<4, 15>();
+const E5: [(usize, usize); 21] = exponents::<5, 21>();
 
-    /// Coefficients flattened in (a, b) order (the layout of `derivatives`).
-    fn flatten<const N: usize>(&self) -> [f64; N] {
-        let mut out = [0.0; N];
-        let mut t = 0;
-        for a in 0..=self.degree {
-            for b in 0..=self.degree - a {
-                out[t] = self.c[a][b];
-                t += 1;
+/// Compile-time exponent table of degree `D` (evaluated once per monomorphisation).
+struct Table<const D: usize, const N: usize>;
+
+impl<const D: usize, const N: usize> Table<D, N> {
+    const EXPONENTS: [(usize, usize); N] = exponents::<D, N>();
+}
+
+/// Compile-time product index table: term t1 of degree `D1` times term t2 of degree `D2`.
+struct ProductTable<const D1: usize, const N1: usize, const D2: usize, const N2: usize>;
+
+impl<const D1: usize, const N1: usize, const D2: usize, const N2: usize>
+    ProductTable<D1, N1, D2, N2>
+{
+    const INDEX: [[usize; N2]; N1] = {
+        let e1 = exponents::<D1, N1>();
+        let e2 = exponents::<D2, N2>();
+        let mut out = [[0; N2]; N1];
+        let mut i = 0;
+        while i < N1 {
+            let mut j = 0;
+            while j < N2 {
+                out[i][j] = index(D1 + D2, e1[i].0 + e2[j].0, e1[i].1 + e2[j].1);
+                j += 1;
             }
+            i += 1;
         }
         out
+    };
+}
+
+/// Product of a degree-`D1` and a degree-`D2` polynomial (coefficients in storage order).
+fn multiply<const D1: usize, const N1: usize, const D2: usize, const N2: usize, const N: usize>(
+    p: &[f64; N1],
+    q: &[f64; N2],
+) -> [f64; N] {
+    let table = &ProductTable::<D1, N1, D2, N2>::INDEX;
+    let mut r = [0.0; N];
+    for (x, row) in p.iter().zip(table.iter()) {
+        for (y, &t) in q.iter().zip(row.iter()) {
+            r[t] += x * y;
+        }
     }
+    r
+}
+
+/// Partial derivative `∂p/∂n_var` of a degree-`D` polynomial (degree `D − 1`, `M` terms).
+fn derivative<const D: usize, const N: usize, const M: usize>(
+    p: &[f64; N],
+    var: usize,
+) -> [f64; M] {
+    let mut r = [0.0; M];
+    for (x, &(a, b)) in p.iter().zip(Table::<D, N>::EXPONENTS.iter()) {
+        let c = D - a - b;
+        match var {
+            0 if a > 0 => r[index(D - 1, a - 1, b)] += a as f64 * x,
+            1 if b > 0 => r[index(D - 1, a, b - 1)] += b as f64 * x,
+            2 if c > 0 => r[index(D - 1, a, b)] += c as f64 * x,
+            _ => {}
+        }
+    }
+    r
+}
+
+/// Monomials of degree `D` at `n` from the power tables, in storage order.
+#[inline]
+fn monomials<const N: usize>(
+    e: &[(usize, usize); N],
+    degree: usize,
+    p: &[[f64; 7]; 3],
+) -> [f64; N] {
+    std::array::from_fn(|t| {
+        let (a, b) = e[t];
+        p[0][a] * p[1][b] * p[2][degree - a - b]
+    })
 }
 
 /// The acoustic determinant `det A(n)` of one tangent as a sextic form, divided by a scale so
@@ -122,59 +134,63 @@ pub(crate) struct DeterminantForm {
 /// Index pairs of the Hessian's upper triangle.
 const HESSIAN_PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
 
+/// Monomials of the entries, (n1², n2², n3², n2n3, n1n3, n1n2): index pairs (j, l) of n_j n_l.
+const ENTRY_MONOMIALS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
+
 impl DeterminantForm {
     /// Builds the sextic of `det A(n)` for a Mandel tangent (any, symmetric or not).
     pub fn new(tangent: &Mandel4) -> Self {
-        let full = to_full4(tangent);
-        let mut quadratic = [[Homogeneous::zero(2); 3]; 3];
-        for (i, row) in quadratic.iter_mut().enumerate() {
-            for (k, entry) in row.iter_mut().enumerate() {
-                for j in 0..3 {
-                    for l in 0..3 {
-                        let mut e = [0usize; 3];
-                        e[j] += 1;
-                        e[l] += 1;
-                        entry.c[e[0]][e[1]] += full[i][j][k][l];
-                    }
+        // Tensor component D_ijkl from the Mandel matrix.
+        let slot = |i: usize, j: usize| crate::tensor::slot(i, j);
+        let component = |i: usize, j: usize, k: usize, l: usize| {
+            let (s, t) = (slot(i, j), slot(k, l));
+            tangent[(s, t)] / (MANDEL_WEIGHTS[s] * MANDEL_WEIGHTS[t])
+        };
+        // A_ik = Σ_{j≤l} (D_ijkl + D_ilkj [j≠l]) n_j n_l, as degree-2 polynomials in storage order.
+        let mut quadratic = [[[0.0; 6]; 3]; 3];
+        let mut entries = [[0.0; 6]; 9];
+        for i in 0..3 {
+            for k in 0..3 {
+                for (m, &(j, l)) in ENTRY_MONOMIALS.iter().enumerate() {
+                    let c = if j == l {
+                        component(i, j, k, j)
+                    } else {
+                        component(i, j, k, l) + component(i, l, k, j)
+                    };
+                    entries[3 * i + k][m] = c;
+                    let mut e = [0usize; 3];
+                    e[j] += 1;
+                    e[l] += 1;
+                    quadratic[i][k][index(2, e[0], e[1])] = c;
                 }
             }
         }
         let a = &quadratic;
-        let minor = |r0: usize, r1: usize, c0: usize, c1: usize| {
-            a[r0][c0].mul(&a[r1][c1]).sub(&a[r0][c1].mul(&a[r1][c0]))
+        let minor = |r0: usize, r1: usize, c0: usize, c1: usize| -> [f64; 15] {
+            let x = multiply::<2, 6, 2, 6, 15>(&a[r0][c0], &a[r1][c1]);
+            let y = multiply::<2, 6, 2, 6, 15>(&a[r0][c1], &a[r1][c0]);
+            std::array::from_fn(|t| x[t] - y[t])
         };
-        let mut det = a[0][0]
-            .mul(&minor(1, 2, 1, 2))
-            .sub(&a[0][1].mul(&minor(1, 2, 0, 2)))
-            .add(&a[0][2].mul(&minor(1, 2, 0, 1)));
-        let scale = det.c.iter().flatten().fold(0.0_f64, |m, c| m.max(c.abs()));
+        let t0 = multiply::<2, 6, 4, 15, 28>(&a[0][0], &minor(1, 2, 1, 2));
+        let t1 = multiply::<2, 6, 4, 15, 28>(&a[0][1], &minor(1, 2, 0, 2));
+        let t2 = multiply::<2, 6, 4, 15, 28>(&a[0][2], &minor(1, 2, 0, 1));
+        let mut det: [f64; 28] = std::array::from_fn(|t| t0[t] - t1[t] + t2[t]);
+        let scale = det.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
         let normalised = scale > 0.0 && scale.is_finite();
         if normalised {
-            det.c.iter_mut().flatten().for_each(|c| *c /= scale);
+            det.iter_mut().for_each(|c| *c /= scale);
+            let entry_scale = scale.cbrt().recip();
+            entries.iter_mut().flatten().for_each(|c| *c *= entry_scale);
         }
-        let entry_scale = if normalised {
-            scale.cbrt().recip()
-        } else {
-            1.0
-        };
-        // Monomial slots of (n1², n2², n3², n2n3, n1n3, n1n2) in the dense [a][b] layout.
-        let slots = [(2, 0), (0, 2), (0, 0), (0, 1), (1, 0), (1, 1)];
-        let mut entries = [[0.0; 6]; 9];
-        for i in 0..3 {
-            for k in 0..3 {
-                for (m, &(pa, pb)) in slots.iter().enumerate() {
-                    entries[3 * i + k][m] = quadratic[i][k].c[pa][pb] * entry_scale;
-                }
-            }
-        }
-        let first: [Homogeneous; 3] = std::array::from_fn(|v| det.derivative(v));
+        let gradient: [[f64; 21]; 3] = std::array::from_fn(|v| derivative::<6, 28, 21>(&det, v));
+        let hessian = std::array::from_fn(|h| {
+            let (q, r) = HESSIAN_PAIRS[h];
+            derivative::<5, 21, 15>(&gradient[q], r)
+        });
         Self {
             entries,
-            gradient: std::array::from_fn(|v| first[v].flatten::<21>()),
-            hessian: std::array::from_fn(|h| {
-                let (q, r) = HESSIAN_PAIRS[h];
-                first[q].derivative(r).flatten::<15>()
-            }),
+            gradient,
+            hessian,
             scale,
         }
     }
@@ -210,22 +226,8 @@ impl DeterminantForm {
     /// Scaled value, gradient and Hessian of the sextic at `n` (Euclidean derivatives in R³).
     pub fn derivatives(&self, n: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
         let p = Self::powers(n);
-        let mut quartic = [0.0; 15];
-        let mut quintic = [0.0; 21];
-        let mut t = 0;
-        for a in 0..=4 {
-            for b in 0..=4 - a {
-                quartic[t] = p[0][a] * p[1][b] * p[2][4 - a - b];
-                t += 1;
-            }
-        }
-        t = 0;
-        for a in 0..=5 {
-            for b in 0..=5 - a {
-                quintic[t] = p[0][a] * p[1][b] * p[2][5 - a - b];
-                t += 1;
-            }
-        }
+        let quartic = monomials(&E4, 4, &p);
+        let quintic = monomials(&E5, 5, &p);
         let dot = |c: &[f64], m: &[f64]| c.iter().zip(m).map(|(x, y)| x * y).sum::<f64>();
         let gradient = Vector3::new(
             dot(&self.gradient[0], &quintic),
