@@ -32,8 +32,30 @@ pub(crate) fn tensor_components(tangent: &Mandel4) -> Matrix6<f64> {
 /// `D_M` need not be symmetric (non-associated or algorithmic tangents); then `A` is not
 /// symmetric either. `n` is used as given (it is not normalised), so `A` is quadratic in `n`.
 pub fn acoustic_tensor(tangent: &Mandel4, normal: &Vector3<f64>) -> Matrix3<f64> {
-    let nt = n_matrix_transposed(normal);
-    nt * tensor_components(tangent) * nt.transpose()
+    // W⁻¹ folded into the n-matrix: its shear rows carry 1/√2.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let (x, y, z) = (normal[0], normal[1], normal[2]);
+    let nt = Matrix3x6::new(
+        x,
+        0.0,
+        0.0,
+        0.0,
+        h * z,
+        h * y, //
+        0.0,
+        y,
+        0.0,
+        h * z,
+        0.0,
+        h * x, //
+        0.0,
+        0.0,
+        z,
+        h * y,
+        h * x,
+        0.0,
+    );
+    nt * tangent * nt.transpose()
 }
 
 /// Determinant of the acoustic tensor of the unit normal `n / |n|`, relative to the elastic one
@@ -108,7 +130,7 @@ pub fn det_gradient(tangent: &Mandel4, normal: &Vector3<f64>) -> Vector3<f64> {
 /// smallest singular value, with the sign fixed by `m·n ≥ 0` (theory C.1, C.6 step 3).
 ///
 /// ```text
-/// A(n) m ≈ 0,   |m| = 1,   m·n ≥ 0   (canonical sign when m·n = 0)
+/// A(n) m ≈ 0,   |m| = 1,   m·n ≥ 0   (canonical sign when |m·n| ≤ 1e-8)
 /// ```
 ///
 /// For a symmetric `A` this is the eigenvector of the eigenvalue of smallest magnitude.
@@ -128,9 +150,10 @@ pub fn null_vector(acoustic: &Matrix3<f64>, normal: &Vector3<f64>) -> Option<Vec
         .unwrap_or(0);
     let m: Vector3<f64> = v_t.row(k).transpose();
     let along = m.dot(normal);
-    Some(if along > 1e-12 {
+    // Below 1e-8 the sign of m·n is round-off (shear bands have m·n = 0): use the canonical sign.
+    Some(if along > 1e-8 {
         m
-    } else if along < -1e-12 {
+    } else if along < -1e-8 {
         -m
     } else {
         canonical_sign(&m)

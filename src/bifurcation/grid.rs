@@ -32,7 +32,8 @@ pub fn grid_search(
     elasticity: &IsotropicElasticity,
     step_deg: f64,
 ) -> Localization {
-    if !(step_deg.is_finite() && step_deg > 0.0 && step_deg <= 90.0) || !is_finite(tangent) {
+    let valid_step = step_deg.is_finite() && step_deg > 0.0 && step_deg <= 90.0;
+    if !valid_step || !is_finite(tangent) {
         return Localization::undefined(0);
     }
     let n_polar = (90.0 / step_deg).round().max(1.0) as usize;
@@ -114,7 +115,6 @@ mod tests {
 
     #[test]
     fn hemisphere_field_works() {
-        let el = IsotropicElasticity::new(1.0, 0.3).unwrap();
         let auxetic = IsotropicElasticity::new(1.0, -0.3).unwrap();
         let mut d = auxetic.stiffness();
         d[(2, 2)] -= 0.5 * auxetic.p_wave();
