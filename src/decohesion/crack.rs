@@ -217,10 +217,8 @@ pub fn crack_update(
     let le = effective_length;
     let n = crack.normal;
     let m_mod = elasticity.p_wave();
-    let c = elasticity.stiffness();
-    let b = jump_stiffness(elasticity, &n);
     let tau_start = tensor::traction(stress, &n);
-    let sigma_trial = stress + c * strain_increment;
+    let sigma_trial = stress + elasticity.stress(strain_increment);
     let trial = tensor::traction(&sigma_trial, &n);
 
     let mut next = crack.clone();
@@ -318,13 +316,21 @@ pub fn crack_update(
     }
 
     let total = jump_free + jump_dc;
-    let new_stress = sigma_trial - b * total / le;
+    // C : sym(Δ[u] ⊗ n) / L_e, without forming the 6×6 stiffness on the hot path.
+    let new_stress = if total == Vector3::zeros() {
+        sigma_trial
+    } else {
+        sigma_trial - elasticity.stress(&tensor::sym_dyad(&total, &n)) / le
+    };
     let tau_end = tensor::traction(&new_stress, &n);
     let dissipation = 0.5 * (tau_start + tau_end).dot(&jump_dc) / le;
     if !new_stress.iter().all(|v| v.is_finite()) || !dissipation.is_finite() {
         return Err(MaterialError::NonFinite("crack update"));
     }
-    let tangent = tangent.then(|| c - b * jacobian * b.transpose() / le);
+    let tangent = tangent.then(|| {
+        let b = jump_stiffness(elasticity, &n);
+        elasticity.stiffness() - b * jacobian * b.transpose() / le
+    });
     Ok(CrackUpdate {
         stress: new_stress,
         crack: next,
