@@ -16,7 +16,7 @@ use super::return_map::CohesiveLaw;
 use super::traction::{decompose, effective_traction, effective_traction_gradient};
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{MaterialError, ParameterError};
-use crate::material::{Behaviour, TangentRequest, Update};
+use crate::material::{Behaviour, BehaviourVisitor, TangentRequest, Update};
 use crate::tensor::{Mandel, Mandel4};
 use nalgebra::Vector3;
 
@@ -194,6 +194,11 @@ impl OnsetCriterion for BifurcationOnset {
 }
 
 /// The bulk behaviour until onset, then an elastic bulk with a crack (theory D).
+///
+/// Tangents: before onset, the bulk's; after onset, the crack's consistent tangent is returned
+/// for both `consistent` and `continuum` requests (the bulk is elastic and the jump law is
+/// rate-independent, so the rate form of the decohering regime is the same expression).
+/// `plastic_dissipation` is the bulk's (0 after onset); `decohesion_dissipation` is the crack's.
 #[derive(Debug, Clone)]
 pub struct Decohering<B: Behaviour, O: OnsetCriterion> {
     /// The bulk behaviour before onset.
@@ -316,6 +321,33 @@ impl<B: Behaviour, O: OnsetCriterion> Decohering<B, O> {
             )?,
         }
         Ok(crack)
+    }
+}
+
+/// A [`BehaviourVisitor`] adapter that wraps the visited bulk behaviour in [`Decohering`] and
+/// forwards the composite to `inner`, so a run-time choice of bulk model (e.g.
+/// `gtn::dispatch`) plus decohesion still yields one monomorphised type.
+///
+/// ```text
+/// visit(B)  →  inner.visit(Decohering<B, O> { bulk: B, parameters, onset })
+/// ```
+#[derive(Debug, Clone)]
+pub struct WithDecohesion<O, V> {
+    /// Decohesion input.
+    pub parameters: DecohesionParameters,
+    /// Onset criterion.
+    pub onset: O,
+    /// The visitor that receives the composite behaviour.
+    pub inner: V,
+}
+
+impl<O: OnsetCriterion + 'static, V: BehaviourVisitor> BehaviourVisitor for WithDecohesion<O, V> {
+    type Output = Result<V::Output, ParameterError>;
+
+    fn visit<B: Behaviour + Clone + 'static>(self, behaviour: B) -> Self::Output {
+        Ok(self
+            .inner
+            .visit(Decohering::new(behaviour, self.parameters, self.onset)?))
     }
 }
 
@@ -572,6 +604,34 @@ mod tests {
         );
         assert!(u.decohesion_dissipation > 0.0 && u.plastic_dissipation == 0.0);
         assert_eq!(p.effects(), vec!["decohesion"]);
+    }
+
+    struct Effects;
+    impl BehaviourVisitor for Effects {
+        type Output = Vec<&'static str>;
+        fn visit<B: Behaviour + Clone + 'static>(self, behaviour: B) -> Self::Output {
+            behaviour.effects()
+        }
+    }
+
+    #[test]
+    fn with_decohesion_works() {
+        let p = point(0.01);
+        let wrap = WithDecohesion {
+            parameters: p.parameters,
+            onset: p.onset,
+            inner: Effects,
+        };
+        assert_eq!(wrap.visit(p.bulk).unwrap(), vec!["decohesion"]);
+        let bad = WithDecohesion {
+            parameters: DecohesionParameters {
+                effective_length: -1.0,
+                ..p.parameters
+            },
+            onset: p.onset,
+            inner: Effects,
+        };
+        assert_eq!(bad.visit(p.bulk).unwrap_err().name, "effective_length");
     }
 
     #[test]

@@ -340,7 +340,7 @@ pub fn crack_update(
     })
 }
 
-/// The traction of a stress on a crack plane, split into τ_n and τ_t (re-exported helper).
+/// The traction of a stress on the crack plane, split into τ_n and τ_t(vec) (theory D.2).
 pub fn crack_traction(crack: &Crack, stress: &Mandel) -> Traction {
     super::traction::decompose(stress, &crack.normal)
 }

@@ -20,6 +20,7 @@ pub mod traction;
 
 pub use behaviour::{
     BifurcationOnset, Decohering, DecoheringState, OnsetCheck, OnsetCriterion, PrescribedOnset,
+    WithDecohesion,
 };
 pub use crack::{crack_update, Crack, CrackRegime, CrackUpdate};
 pub use parameters::{
