@@ -196,8 +196,8 @@ impl OnsetCriterion for BifurcationOnset {
 /// The bulk behaviour until onset, then an elastic bulk with a crack (theory D).
 ///
 /// Tangents: before onset, the bulk's; after onset, the crack's consistent tangent is returned
-/// for both `consistent` and `continuum` requests (the bulk is elastic and the jump law is
-/// rate-independent, so the rate form of the decohering regime is the same expression).
+/// for both `consistent` and `continuum` requests (for option F it equals the rate form at the
+/// end state; for option A it tends to it as the step goes to zero).
 /// `plastic_dissipation` is the bulk's (0 after onset); `decohesion_dissipation` is the crack's.
 #[derive(Debug, Clone)]
 pub struct Decohering<B: Behaviour, O: OnsetCriterion> {
