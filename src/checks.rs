@@ -98,7 +98,11 @@ pub fn interpolate(table: &Table, xc: &str, yc: &str, x: f64) -> Option<f64> {
     // Reference abscissae written with a round-off excess (0.080000000000001 for 0.08) snap to
     // the end of the run.
     let slack = 1e-9 * (xs[n - 1] - xs[0]).abs();
-    let (lo, hi) = if increasing { (xs[0], xs[n - 1]) } else { (xs[n - 1], xs[0]) };
+    let (lo, hi) = if increasing {
+        (xs[0], xs[n - 1])
+    } else {
+        (xs[n - 1], xs[0])
+    };
     let x = if x > hi && x - hi <= slack {
         hi
     } else if x < lo && lo - x <= slack {

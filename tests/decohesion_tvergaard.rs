@@ -1,18 +1,13 @@
 //! Goal: the optional Needleman cubic cohesive law reproduces MFront's cohesive reference
-//! `reference/mfront/tvergaard.ref` (opening-controlled with unloading, compression and
+//! `reference/tvergaard.ref` (opening-controlled with unloading, compression and
 //! reloading; k_n = 2e16 Pa/m, σ_max = 200 MPa, δ = 3e-6 m; law in `reference/README.md`,
 //! from thelfer/tfel `mfront/tests/behaviours/Tvergaard.mfront`).
 
 use voidlab::decohesion::NeedlemanCubic;
 
 fn reference() -> String {
-    let local = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/reference/mfront/tvergaard.ref"
-    );
-    std::fs::read_to_string(local)
-        .or_else(|_| std::fs::read_to_string("/work/shared/reference/mfront/tvergaard.ref"))
-        .expect("tvergaard.ref not found in reference/mfront/")
+    let local = concat!(env!("CARGO_MANIFEST_DIR"), "/reference/tvergaard.ref");
+    std::fs::read_to_string(local).expect("reference/tvergaard.ref is part of the repository")
 }
 
 #[test]

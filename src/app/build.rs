@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use crate::case::material::{JumpDirectionKind, ModelKind, PorosityUpdateKind, TriggerKind};
 use crate::case::{CaseError, DecohesionConfig, MaterialConfig, TangentChoice};
 use crate::decohesion::{
-    BifurcationOnset, Decohering, DecohesionParameters, JumpDirection, PrescribedOnset,
+    BifurcationOnset, DecohesionParameters, JumpDirection, PrescribedOnset, WithDecohesion,
 };
 use crate::elastic::Elastic;
 use crate::elasticity::IsotropicElasticity;
@@ -214,51 +214,60 @@ pub fn material_spec(
     Ok(MaterialSpec { bulk, decohesion })
 }
 
-/// Wraps a bulk behaviour with decohesion when the case asks for it.
-struct WithDecohesion<V> {
-    decohesion: Option<DecohesionSpec>,
-    inner: V,
-}
+/// Passes a bulk behaviour through unchanged (no decohesion), with the same output type as
+/// [`WithDecohesion`].
+struct Plain<V>(V);
 
-impl<V: BehaviourVisitor> BehaviourVisitor for WithDecohesion<V> {
+impl<V: BehaviourVisitor> BehaviourVisitor for Plain<V> {
     type Output = Result<V::Output, ParameterError>;
     fn visit<B: Behaviour + Clone + 'static>(self, bulk: B) -> Self::Output {
-        let Some(d) = self.decohesion else {
-            return Ok(self.inner.visit(bulk));
-        };
-        Ok(match d.trigger {
-            Trigger::Prescribed(normal) => self.inner.visit(Decohering::new(
-                bulk,
-                d.parameters,
-                PrescribedOnset { normal },
-            )?),
-            Trigger::Bifurcation {
-                consistent,
-                fixed_normal,
-            } => self.inner.visit(Decohering::new(
-                bulk,
-                d.parameters,
-                BifurcationOnset {
-                    use_consistent_tangent: consistent,
-                    fixed_normal,
-                },
-            )?),
-        })
+        Ok(self.0.visit(bulk))
     }
 }
 
-/// Calls `visitor` with the concrete behaviour of `spec`.
+/// Calls `w` with the concrete bulk behaviour.
+fn dispatch_bulk<T, W>(bulk: &BulkModel, w: W) -> Result<T, ParameterError>
+where
+    W: BehaviourVisitor<Output = Result<T, ParameterError>>,
+{
+    match bulk {
+        BulkModel::Elastic(e) => w.visit(Elastic::new(*e)),
+        BulkModel::Gtn(p) => gtn::dispatch(*p, w)?,
+    }
+}
+
+/// Calls `visitor` with the concrete behaviour of `spec`: the bulk, wrapped in
+/// `Decohering` with the case's onset criterion when it asks for decohesion.
 pub fn dispatch<V: BehaviourVisitor>(
     spec: &MaterialSpec,
     visitor: V,
 ) -> Result<V::Output, ParameterError> {
-    let wrap = WithDecohesion {
-        decohesion: spec.decohesion,
-        inner: visitor,
+    let Some(d) = spec.decohesion else {
+        return dispatch_bulk(&spec.bulk, Plain(visitor));
     };
-    match &spec.bulk {
-        BulkModel::Elastic(e) => wrap.visit(Elastic::new(*e)),
-        BulkModel::Gtn(p) => gtn::dispatch(*p, wrap)?,
+    match d.trigger {
+        Trigger::Prescribed(normal) => dispatch_bulk(
+            &spec.bulk,
+            WithDecohesion {
+                parameters: d.parameters,
+                onset: PrescribedOnset { normal },
+                inner: visitor,
+            },
+        ),
+        Trigger::Bifurcation {
+            consistent,
+            fixed_normal,
+        } => dispatch_bulk(
+            &spec.bulk,
+            WithDecohesion {
+                parameters: d.parameters,
+                onset: BifurcationOnset {
+                    use_consistent_tangent: consistent,
+                    fixed_normal,
+                },
+                inner: visitor,
+            },
+        ),
     }
 }
 

@@ -123,7 +123,8 @@ fn yield_residuals(
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
     // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
     // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
-    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
+    let m1 =
+        (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
     let mut d1 = [0.0; 4];
     for k in 0..4 {
         d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];
@@ -160,7 +161,10 @@ fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64)
         ),
         PorosityUpdate::BackwardEuler => {
             let d = 1.0 + dev;
-            ((fn_ + dev + nucleated) / d, (1.0 - fn_ - nucleated) / (d * d))
+            (
+                (fn_ + dev + nucleated) / d,
+                (1.0 - fn_ - nucleated) / (d * d),
+            )
         }
     }
 }
@@ -194,7 +198,13 @@ where
     } else if H::ACTIVE || N::ACTIVE {
         solve_full(model, trial, want_sensitivity)
     } else {
-        solve_reduced(model, trial, model.params.yield_stress, 0.0, want_sensitivity)
+        solve_reduced(
+            model,
+            trial,
+            model.params.yield_stress,
+            0.0,
+            want_sensitivity,
+        )
     }
 }
 
@@ -671,7 +681,11 @@ where
                 let mut yn = y + alpha * step;
                 // normality: Δε_v has the sign of σ_m,n+1, which has the sign of σ_m,tr
                 yn[0] = yn[0].max(dev_min).clamp(dev_lo, dev_hi);
-                yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
+                yn[1] = if pinned {
+                    0.0
+                } else {
+                    yn[1].clamp(0.0, deq_max)
+                };
                 yn[2] = yn[2].clamp(trial.em, em_max);
                 if yn[3] < POROSITY_FLOOR_FRACTION * y[3] {
                     yn[3] = POROSITY_FLOOR_FRACTION * y[3];
@@ -784,10 +798,7 @@ pub(crate) const CLOSED_POROSITY: f64 = 1e-100;
 ///
 /// `force` skips the test (used when the bracketing solve finds no root in compression).
 /// `sy` and `nucleated` are the frozen flow stress and nucleated fraction of the reduced solve.
-fn closed_voids<C: CoalescenceLaw>(
-    sys: &Reduced<'_, C>,
-    force: bool,
-) -> Option<Return> {
+fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<Return> {
     let trial = &sys.trial;
     if trial.sm >= 0.0 {
         return None;
@@ -830,7 +841,10 @@ fn closed_voids<C: CoalescenceLaw>(
         sy,
         fs,
         kappa,
-        sensitivity: Some([[0.0, 0.0], [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }]]),
+        sensitivity: Some([
+            [0.0, 0.0],
+            [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
+        ]),
     }))
 }
 
