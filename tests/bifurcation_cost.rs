@@ -112,10 +112,9 @@ fn search_beats_grid_and_brute_force() {
             assert_eq!(grid.evaluations, 32_401);
             let (search_error, grid_error) = match exact {
                 Some(x) => ((loc.det_ratio - x).abs(), (grid.det_ratio - x).abs()),
-                None => (
-                    (loc.det_ratio - brute).abs(),
-                    (grid.det_ratio - loc.det_ratio).abs(),
-                ),
+                // No closed form: the search is the reference (it is below the brute force), so
+                // only the grid's distance from it is reported.
+                None => (f64::NAN, (grid.det_ratio - loc.det_ratio).abs()),
             };
             if exact.is_some() {
                 assert!(
@@ -131,7 +130,7 @@ fn search_beats_grid_and_brute_force() {
             println!(
                 "| {name} (ν={nu}) | {} | {search_error:.1e} | {grid_error:.1e} | {:.1e} | {:.1e} |",
                 loc.evaluations,
-                grid_error / search_error.max(1e-17),
+                if exact.is_some() { grid_error / search_error.max(1e-17) } else { f64::NAN },
                 loc.det_ratio - brute
             );
         }
