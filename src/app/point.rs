@@ -186,6 +186,28 @@ fn columns<P: SampleColumns>(with_crack: bool) -> Vec<&'static str> {
     c
 }
 
+/// Adds `normal_angle_deg` (angle between n and e1) and `opening_fraction` (|m·n|) to a row
+/// that carries a localization result.
+pub fn add_mode_measures(row: &mut Row) {
+    let v = |k: &str| row.get(k).copied();
+    if let (Some(n1), Some(n2), Some(n3), Some(m1), Some(m2), Some(m3)) =
+        (v("n1"), v("n2"), v("n3"), v("m1"), v("m2"), v("m3"))
+    {
+        let (n, m) = (
+            nalgebra::Vector3::new(n1, n2, n3),
+            nalgebra::Vector3::new(m1, m2, m3),
+        );
+        row.insert(
+            "normal_angle_deg".into(),
+            (n.x.abs() / n.norm()).min(1.0).acos().to_degrees(),
+        );
+        row.insert(
+            "opening_fraction".into(),
+            (n.dot(&m) / (n.norm() * m.norm())).abs(),
+        );
+    }
+}
+
 /// Converts a finished run into tables and scalars.
 pub fn collect<S, P: SampleColumns>(
     run: &PointRun<S, P>,
@@ -219,11 +241,12 @@ pub fn collect<S, P: SampleColumns>(
         None => (None, Value::Null),
         Some(o) => {
             let vals = history_row(&o.record, with_crack);
-            let row: Row = cols
+            let mut row: Row = cols
                 .iter()
                 .map(|c| c.to_string())
                 .zip(vals.iter().map(|v| v.unwrap_or(f64::NAN)))
                 .collect();
+            add_mode_measures(&mut row);
             let mut j = serde_json::Map::new();
             j.insert("step".into(), json!(o.step));
             j.insert("time_bracket".into(), json_number(o.time_bracket));
@@ -294,7 +317,7 @@ impl Simulate<'_> {
                 if let Some(t) = sample.tangent() {
                     hemisphere = Some((
                         label,
-                        crate::bifurcation::hemisphere_field(&t, b.elasticity(), 91, 181),
+                        crate::bifurcation::hemisphere_field(&t, b.elasticity(), 46, 90),
                     ));
                 }
             }
