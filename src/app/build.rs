@@ -201,7 +201,7 @@ pub fn material_spec(
                     }
                     Trigger::Bifurcation {
                         consistent: tangent == TangentChoice::Consistent,
-                        fixed_normal: None,
+                        fixed_normal: d.normal.map(|n| Vector3::new(n[0], n[1], n[2]).normalize()),
                     }
                 }
             };

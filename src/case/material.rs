@@ -200,7 +200,8 @@ pub struct DecohesionConfig {
     pub effective_length: Option<f64>,
     /// Onset rule.
     pub trigger: TriggerKind,
-    /// Normal for `trigger = "prescribed"`.
+    /// Normal for `trigger = "prescribed"`; with `trigger = "bifurcation"` it restricts the
+    /// analysis to this normal (as the 1-D MPM does with e1).
     pub normal: Option<[f64; 3]>,
     /// Jump direction (default `fixed_mode`).
     pub jump_direction: Option<JumpDirectionKind>,
@@ -230,10 +231,11 @@ impl DecohesionConfig {
         }
         match (self.trigger, self.normal) {
             (TriggerKind::Prescribed, None) => {
-                return Err(CaseError::key(file, "decohesion.normal", "missing; required by trigger = \"prescribed\" (a nonzero 3-vector)"))
-            }
-            (TriggerKind::Bifurcation, Some(_)) => {
-                return Err(CaseError::key(file, "decohesion.normal", "is only used with trigger = \"prescribed\"; the bifurcation trigger takes n from the analysis"))
+                return Err(CaseError::key(
+                    file,
+                    "decohesion.normal",
+                    "missing; required by trigger = \"prescribed\" (a nonzero 3-vector)",
+                ))
             }
             _ => {}
         }
