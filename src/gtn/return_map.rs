@@ -6,7 +6,8 @@
 //!   explicit function of Δε_v (exponential `f = 1 − (1−f_n) e^{−Δε_v}` or backward Euler
 //!   `f = (f_n + Δε_v)/(1 + Δε_v)`) and σ_y is constant, so the system is 2×2 in
 //!   (Δε_v, Δε_q); ε_M follows from R3 afterwards;
-//! * **full** (hardening and/or nucleation): 4×4 in (Δε_v, Δε_q, ε_M, f).
+//! * **full** (hardening and/or nucleation): R4 makes f explicit in (Δε_v, ε_M), so the
+//!   system is 3×3 in (Δε_v, Δε_q, ε_M) (theory A.5's 4×4 with f eliminated).
 //!
 //! ```text
 //! σ_m = σ_m,tr − K Δε_v,   q = q_tr − 3G Δε_q,   σ_y = σ_y(ε_M),   f* = f*(f)
@@ -24,7 +25,7 @@
 //! σ_y ≥ 10⁻³ σ_0. A step whose solution lies beyond f* = 0.985 f_u (or beyond the softening
 //! bound) fails the point instead of returning a stress.
 
-use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 
 use super::behaviour::Gtn;
 use super::hardening::{HardeningLaw, MIN_FLOW_STRESS_FRACTION};
@@ -537,6 +538,10 @@ fn bracket_reduced<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<(f64, f64)
 /// A stalled iteration whose f* is within this fraction of the cap is a failure, not an error.
 const FAILED_FS_FRACTION: f64 = 1.0 - 1e-9;
 
+/// The general system (hardening and/or nucleation). With f explicit in (Δε_v, ε_M) through
+/// R4 — exponential `f = f_n − (1−f_n) expm1(−Δε_v) + F(ε_M) − F(ε_M,n)`, backward Euler
+/// `f = (f_n + Δε_v + A(ε_M) Δε_M)/(1 + Δε_v)` — it is 3×3 in (Δε_v, Δε_q, ε_M); the Jacobian
+/// is theory A.5's with the f column folded in by the chain rule.
 fn solve_full<H, C, N>(
     model: &Gtn<H, C, N>,
     trial: &Trial,
@@ -560,24 +565,53 @@ where
         f64::INFINITY
     };
     let f_nucl_n = model.nucleation.primitive(trial.em);
-    // Δε_v is bounded below only to keep e^{−Δε_v} finite; R4 and f ≥ 0 bind long before.
-    let dev_min = -50.0;
     let dev_lo = (trial.sm / k).min(0.0);
     let dev_hi = (trial.sm / k).max(0.0);
 
+    // nucleated fraction ΔF(ε_M) and dΔF/dε_M of the chosen update
+    let nucleated = |em: f64| -> (f64, f64) {
+        match update {
+            PorosityUpdate::Exponential => (
+                model.nucleation.primitive(em) - f_nucl_n,
+                model.nucleation.rate(em),
+            ),
+            PorosityUpdate::BackwardEuler => {
+                let a = model.nucleation.rate(em);
+                let dem = em - trial.em;
+                (a * dem, a + model.nucleation.rate_derivative(em) * dem)
+            }
+        }
+    };
     struct Eval {
-        r: Vector4<f64>,
-        m: [f64; 4],
-        j: Matrix4<f64>,
-        b: Matrix4x2<f64>,
+        r: Vector3<f64>,
+        m: [f64; 3],
+        j: Matrix3<f64>,
+        b: Matrix3x2<f64>,
+        f: f64,
+        f_dev: f64,
+        f_em: f64,
         fs: f64,
         kappa: f64,
         sy: f64,
     }
-    let eval = |y: &Vector4<f64>| -> Eval {
-        let (dev, deq, em, f) = (y[0], y[1], y[2], y[3]);
+    // `f_given` carries f directly when the iteration runs in ln f, avoiding the cancellation
+    // of f = f_n − (1 − f_n) expm1(−Δε_v) + ΔF when the voids nearly close
+    let eval_with = |y: &Vector3<f64>, f_given: Option<f64>| -> Eval {
+        let (dev, deq, em) = (y[0], y[1], y[2]);
         let sy = model.hardening.flow_stress(p.yield_stress, em);
-        let (fs, kappa) = model.coalescence.effective(f);
+        let (nuc, dnuc) = nucleated(em);
+        let (f_explicit, f_dev) = explicit_porosity(update, trial.f, nuc, dev);
+        let f = f_given.unwrap_or(f_explicit);
+        let f_em = match update {
+            PorosityUpdate::Exponential => dnuc,
+            PorosityUpdate::BackwardEuler => dnuc / (1.0 + dev),
+        };
+        let (fs, kappa) = model.coalescence.effective(f.max(0.0));
+        let (kd, ke) = if f > 0.0 {
+            (kappa * f_dev, kappa * f_em)
+        } else {
+            (0.0, 0.0)
+        };
         let sm = trial.sm - k * dev;
         let q = (trial.q - 3.0 * g * deq).max(0.0);
         let yr = yield_residuals(q1, q2, q3, dev, deq, sm, q, sy, fs);
@@ -586,98 +620,106 @@ where
         let r3 = (1.0 - f) * dem - work / sy;
         // ε_M − ε_M,n is rounded relative to ε_M itself: include it in the magnitude
         let m3 = (1.0 - f) * (em.abs() + trial.em.abs()) + work.abs() / sy;
-        let a = model.nucleation.rate(em);
-        let (r4, m4, j4) = match update {
-            PorosityUpdate::Exponential => {
-                let growth = (1.0 - trial.f) * (-dev).exp_m1();
-                let nucl = model.nucleation.primitive(em) - f_nucl_n;
-                (
-                    f - trial.f + growth - nucl,
-                    f.abs() + trial.f + growth.abs() + nucl.abs(),
-                    [-(1.0 - trial.f) * (-dev).exp(), 0.0, -a, 1.0],
-                )
-            }
-            PorosityUpdate::BackwardEuler => {
-                let growth = (1.0 - f) * dev;
-                let nucl = a * dem;
-                (
-                    f - trial.f - growth - nucl,
-                    f.abs() + trial.f + growth.abs() + nucl.abs(),
-                    [
-                        -(1.0 - f),
-                        0.0,
-                        -(a + model.nucleation.rate_derivative(em) * dem),
-                        1.0 + dev,
-                    ],
-                )
-            }
-        };
-        let hp = h; // σ_y'
         let (r1, m1, row1, b1) = if pinned {
-            (deq, deq.abs(), [0.0, 1.0, 0.0, 0.0], [0.0, 0.0])
+            (deq, deq.abs(), [0.0, 1.0, 0.0], [0.0, 0.0])
         } else {
             (
                 yr.r1,
                 yr.m1,
                 [
-                    2.0 * yr.p - k * yr.d1[0],
+                    2.0 * yr.p - k * yr.d1[0] + yr.d1[3] * kd,
                     -1.5 * q2 * yr.s_hat - 3.0 * g * yr.d1[1],
-                    yr.d1[2] * hp,
-                    yr.d1[3] * kappa,
+                    yr.d1[2] * h + yr.d1[3] * ke,
                 ],
                 [yr.d1[0], yr.d1[1]],
             )
         };
         #[rustfmt::skip]
-        let j = Matrix4::new(
-            row1[0], row1[1], row1[2], row1[3],
-            -k * yr.d2[0], -3.0 * g * yr.d2[1], yr.d2[2] * hp, yr.d2[3] * kappa,
-            -(sm - k * dev) / sy, -(q - 3.0 * g * deq) / sy, (1.0 - f) + work * hp / (sy * sy), -dem,
-            j4[0], j4[1], j4[2], j4[3],
+        let j = Matrix3::new(
+            row1[0], row1[1], row1[2],
+            -k * yr.d2[0] + yr.d2[3] * kd, -3.0 * g * yr.d2[1], yr.d2[2] * h + yr.d2[3] * ke,
+            -(sm - k * dev) / sy - f_dev * dem, -(q - 3.0 * g * deq) / sy,
+            (1.0 - f) + work * h / (sy * sy) - f_em * dem,
         );
         #[rustfmt::skip]
-        let b = Matrix4x2::new(
+        let b = Matrix3x2::new(
             b1[0], b1[1],
             yr.d2[0], yr.d2[1],
             -dev / sy, -deq / sy,
-            0.0, 0.0,
         );
         Eval {
-            r: Vector4::new(r1, yr.r2, r3, r4),
-            m: [m1, 1.0, m3, m4],
+            r: Vector3::new(r1, yr.r2, r3),
+            m: [m1, 1.0, m3],
             j,
             b,
+            f,
+            f_dev,
+            f_em,
             fs,
             kappa,
             sy,
         }
     };
-    let converged = |e: &Eval, tol: f64| -> bool { (0..4).all(|i| e.r[i].abs() <= tol * e.m[i]) };
+    let eval = |y: &Vector3<f64>| eval_with(y, None);
+    let converged = |e: &Eval, tol: f64| -> bool { (0..3).all(|i| e.r[i].abs() <= tol * e.m[i]) };
 
-    let newton = |y0: Vector4<f64>| -> Result<(Vector4<f64>, Eval), (Vector4<f64>, Eval)> {
+    let newton = |y0: Vector3<f64>| -> Result<(Vector3<f64>, Eval), (Vector3<f64>, Eval)> {
         let mut y = y0;
         let mut e = eval(&y);
         let mut iterations = 0;
         let mut ok = converged(&e, TOLERANCE);
         while !ok && iterations < MAX_ITERATIONS {
             iterations += 1;
-            let Some(step) = e.j.lu().solve(&(-e.r)) else {
+            // With f > 0 the iteration runs in (ln f, Δε_q, ε_M): near closed voids R1 and R2
+            // are nearly linear in ln f, while Δε_v = Δε_v(f, ε_M) suffers cancellation.
+            let log_f = e.f > 0.0 && e.f_dev > 0.0;
+            #[rustfmt::skip]
+            let t = if log_f {
+                Matrix3::new(
+                    e.f / e.f_dev, 0.0, -e.f_em / e.f_dev,
+                    0.0, 1.0, 0.0,
+                    0.0, 0.0, 1.0,
+                )
+            } else {
+                Matrix3::identity()
+            };
+            let Some(step) = (e.j * t).lu().solve(&(-e.r)) else {
                 break;
             };
-            let r_old = e.r.norm();
+            let (r_old, f_old) = (e.r.norm(), e.f);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
                 let mut yn = y + alpha * step;
-                // normality: Δε_v has the sign of σ_m,n+1, which has the sign of σ_m,tr
-                yn[0] = yn[0].max(dev_min).clamp(dev_lo, dev_hi);
                 yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
                 yn[2] = yn[2].clamp(trial.em, em_max);
-                if yn[3] < POROSITY_FLOOR_FRACTION * y[3] {
-                    yn[3] = POROSITY_FLOOR_FRACTION * y[3];
+                let nuc = nucleated(yn[2]).0;
+                let mut f_carried = None;
+                if log_f {
+                    let f_new = (f_old.ln() + alpha * step[0]).exp().min(model.cap_porosity);
+                    yn[0] = volumetric_of_porosity(update, trial.f, nuc, f_new);
+                    f_carried = Some(f_new);
+                } else {
+                    // f ≥ 0 approached geometrically
+                    let (f_new, _) = explicit_porosity(update, trial.f, nuc, yn[0]);
+                    if f_old > 0.0 && f_new < POROSITY_FLOOR_FRACTION * f_old {
+                        yn[0] = volumetric_of_porosity(
+                            update,
+                            trial.f,
+                            nuc,
+                            POROSITY_FLOOR_FRACTION * f_old,
+                        );
+                    }
                 }
-                yn[3] = yn[3].min(model.cap_porosity);
-                let en = eval(&yn);
+                // f* ≤ cap, and normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
+                let clamped = yn[0]
+                    .min(volumetric_of_porosity(update, trial.f, nuc, model.cap_porosity))
+                    .clamp(dev_lo, dev_hi);
+                if clamped != yn[0] {
+                    yn[0] = clamped;
+                    f_carried = None;
+                }
+                let en = eval_with(&yn, f_carried);
                 if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
                     y = yn;
                     e = en;
@@ -701,31 +743,23 @@ where
     // Predictor: the reduced 2×2 return at σ_y(ε_M,n) without nucleation, which is robust for
     // any trial state; the full Newton then only corrects for hardening and nucleation.
     let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
-    let mut y0 = Vector4::new(0.0, 0.0, trial.em, trial.f);
-    let predictor = solve_reduced(model, trial, sy_n, 0.0, false);
-    if let Ok(Return::Plastic(pr)) = predictor {
-        if pr.f == 0.0 && trial.sm < 0.0 {
-            // the voids close within the step
-            match closed_full(model, trial, pr.dev, want_sensitivity) {
-                Return::Failed { em } if em.is_nan() => {}
-                r => return Ok(r),
-            }
-        }
+    let mut y0 = Vector3::new(0.0, 0.0, trial.em);
+    if let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy_n, 0.0, false) {
+        // (a closed-void predictor is only a start: hardening can keep the voids open)
         let em = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy_n)).min(em_max);
-        let f = (pr.f + model.nucleation.primitive(em) - f_nucl_n).clamp(0.0, model.cap_porosity);
-        y0 = Vector4::new(pr.dev, pr.deq, em, f);
+        y0 = Vector3::new(pr.dev, pr.deq, em);
     }
     let mut outcome = newton(y0);
     if outcome.is_err() {
-        // Fallback: Picard iteration on (σ_y, ΔF) around the robust reduced solve, then Newton.
+        // Fallback: secant iteration on ε_M around the robust reduced solve, then Newton.
         if let Some(y1) = picard(model, trial, em_max) {
-            outcome = newton(y1);
+            outcome = newton(Vector3::new(y1[0], y1[1], y1[2]));
         }
     }
     let (y, e) = match outcome {
         Ok(v) => v,
         Err((y, e)) => {
-            if trial.sm < 0.0 && y[3] <= 1e-3 * trial.f {
+            if trial.sm < 0.0 && e.f <= 1e-3 * trial.f {
                 let dev = volumetric_of_porosity(update, trial.f, 0.0, 0.0);
                 match closed_full(model, trial, dev, want_sensitivity) {
                     Return::Failed { em } if em.is_nan() => {}
@@ -738,7 +772,7 @@ where
                 return Ok(Return::Failed { em: y[2] });
             }
             return Err(MaterialError::NotConverged {
-                solver: "gtn return map (4x4)",
+                solver: "gtn return map (3x3)",
                 iterations: MAX_ITERATIONS,
                 residual: e.r.amax(),
             });
@@ -746,7 +780,7 @@ where
     };
     let sensitivity = if want_sensitivity {
         let s = e.j.lu().solve(&(-e.b)).ok_or(MaterialError::NonFinite(
-            "gtn consistent tangent (singular 4x4 Jacobian)",
+            "gtn consistent tangent (singular 3x3 Jacobian)",
         ))?;
         Some([[s[(0, 0)], s[(0, 1)]], [s[(1, 0)], s[(1, 1)]]])
     } else {
@@ -756,7 +790,7 @@ where
         dev: y[0],
         deq: y[1],
         em: y[2],
-        f: y[3],
+        f: e.f.max(0.0),
         sm: trial.sm - k * y[0],
         q: (trial.q - 3.0 * g * y[1]).max(0.0),
         sy: e.sy,
@@ -915,7 +949,7 @@ where
 /// (Δε_v, Δε_q, f)_k = reduced(σ_y(ε_M,k), ΔF_k),   ε_M,k+1 = ε_M,n + W_k/((1 − f_k) σ_y(ε_M,k))
 /// ΔF = F(ε_M) − F(ε_M,n) (exponential)  or  A(ε_M)(ε_M − ε_M,n) (backward Euler)
 /// ```
-fn picard<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, em_max: f64) -> Option<Vector4<f64>>
+fn picard<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, em_max: f64) -> Option<Vector3<f64>>
 where
     H: HardeningLaw,
     C: CoalescenceLaw,
@@ -923,7 +957,7 @@ where
 {
     let p = &model.params;
     // G(ε_M): one reduced return at frozen (σ_y(ε_M), ΔF(ε_M)), then R3 for the new ε_M
-    let map = |em: f64| -> Option<(f64, Vector4<f64>)> {
+    let map = |em: f64| -> Option<(f64, Vector3<f64>)> {
         let sy = model.hardening.flow_stress(p.yield_stress, em);
         let nucleated = match p.porosity_update {
             PorosityUpdate::Exponential => {
@@ -935,28 +969,84 @@ where
             return None;
         };
         let next = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy)).min(em_max);
-        Some((next, Vector4::new(pr.dev, pr.deq, em, pr.f)))
+        Some((next, Vector3::new(pr.dev, pr.deq, em)))
     };
     // secant iteration on g(ε_M) = G(ε_M) − ε_M (the plain fixed point can contract slowly
     // when nucleated voids feed compaction work back into ε_M)
-    let (mut x0, mut g0) = (trial.em, map(trial.em)?.0 - trial.em);
-    let mut x1 = x0 + g0;
-    for _ in 0..100 {
-        let (gx, y) = map(x1)?;
+    let tol = |x: f64| 1e-13 * (1.0 + x.abs());
+    let (first, y_first) = map(trial.em)?;
+    let g_first = first - trial.em;
+    if g_first.abs() <= tol(trial.em) {
+        return Some(y_first);
+    }
+    let (mut x0, mut g0) = (trial.em, g_first);
+    let mut x1 = first;
+    for _ in 0..30 {
+        let Some((gx, y)) = map(x1) else { break };
         let g1 = gx - x1;
-        if g1.abs() <= 1e-13 * (1.0 + x1.abs()) {
+        if g1.abs() <= tol(x1) {
             return Some(y);
         }
         let slope = (g1 - g0) / (x1 - x0);
-        let mut x2 = if slope.is_finite() && slope != 0.0 {
-            x1 - g1 / slope
-        } else {
-            gx
-        };
-        if !(x2.is_finite() && x2 >= trial.em && x2 <= em_max) {
-            x2 = 0.5 * (x1 + gx);
+        let x2 = x1 - g1 / slope;
+        if !(slope.is_finite() && slope != 0.0 && x2.is_finite() && x2 >= trial.em && x2 <= em_max)
+        {
+            break;
         }
         (x0, g0, x1) = (x1, g1, x2);
+    }
+    // Illinois regula falsi on the bracket [ε_M,n, ε_up]: g(ε_M,n) = W/((1−f)σ_y) ≥ 0 and g
+    // falls below zero once σ_y Δε_M exceeds the plastic work (or the step cannot be solved)
+    let g_at = |x: f64| -> (f64, Option<Vector3<f64>>) {
+        match map(x) {
+            Some((gx, y)) => (gx - x, Some(y)),
+            None => (-1.0, None),
+        }
+    };
+    let (mut a, mut ga) = (trial.em, g_first);
+    let mut width = g_first.max(1e-12);
+    let (mut b, mut gb);
+    loop {
+        b = (trial.em + 2.0 * width).min(em_max);
+        gb = g_at(b).0;
+        if gb < 0.0 || b >= em_max {
+            break;
+        }
+        width *= 4.0;
+        if width > 1e6 {
+            return None;
+        }
+    }
+    if gb >= 0.0 {
+        return None;
+    }
+    let mut side = 0;
+    for _ in 0..200 {
+        let c = (a * gb - b * ga) / (gb - ga);
+        let c = if c.is_finite() && c > a && c < b {
+            c
+        } else {
+            0.5 * (a + b)
+        };
+        let (gc, y) = g_at(c);
+        if gc.abs() <= tol(c) || (b - a) <= tol(c) {
+            return y;
+        }
+        if gc > 0.0 {
+            a = c;
+            ga = gc;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = c;
+            gb = gc;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        }
     }
     None
 }
