@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use serde_json::json;
 
-use crate::case::{At, Check, Reference};
+use crate::case::{At, Check, Compare, Reference};
 use crate::report::{json_number, Table};
 
 /// One row of named values (a history row, the onset, or summary scalars).
@@ -178,10 +178,15 @@ pub fn evaluate(
     formula: &dyn Fn(&str, &str, &Row) -> Result<f64, String>,
 ) -> CheckOutcome {
     let measure = |v: f64, r: f64| {
+        let d = match check.compare {
+            Compare::Equal => (v - r).abs(),
+            Compare::AtMost => (v - r).max(0.0),
+            Compare::AtLeast => (r - v).max(0.0),
+        };
         if check.relative {
-            (v - r).abs() / r.abs()
+            d / r.abs()
         } else {
-            (v - r).abs()
+            d
         }
     };
     match &check.reference {

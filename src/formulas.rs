@@ -171,3 +171,56 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
         other => Err(format!("unknown formula {other}")),
     }
 }
+
+/// The GTN localization criterion at a state in closed form (theory A.7, C.2, C.5), written
+/// independently of the kernel's tangent code:
+///
+/// ```text
+/// Q = Φ_q N + (Φ_m/3) I,  N = (3/2) s/q,   W = (q Φ_q + σ_m Φ_m)/((1 − f) σ_y)
+/// H_p = −[Φ_σy σ_y' W + Φ_f* κ ((1 − f) Φ_m + A W)]
+/// D_ep = C − (C:Q)⊗(Q:C)/(Q:C:Q + H_p)  loses ellipticity iff  H_p ≤ H_crit = max_n H(n)  (C.2)
+/// residual = (H_p − H_crit)/(Q:C:Q)     (> 0 stable, 0 at the onset)
+/// ```
+/// Returns `None` at an elastic or stress-free state, where Q is not defined by a plastic flow.
+pub fn gtn_localization_residual(
+    p: &GtnParameters,
+    stress: &tensor::Mandel,
+    porosity: f64,
+    matrix_plastic_strain: f64,
+) -> Option<f64> {
+    let el = &p.elasticity;
+    let sy = p.yield_stress + p.hardening_modulus * matrix_plastic_strain;
+    let fs = effective_porosity(p, porosity);
+    let kappa = match p.coalescence {
+        Some(c) if porosity > c.critical_porosity && porosity < c.failure_porosity => {
+            (crate::gtn::ultimate_porosity(p.q1, p.q3) - c.critical_porosity)
+                / (c.failure_porosity - c.critical_porosity)
+        }
+        Some(c) if porosity >= c.failure_porosity => 0.0,
+        _ => 1.0,
+    };
+    let sm = tensor::mean(stress);
+    let s = tensor::deviator(stress);
+    let q = tensor::von_mises(stress);
+    if q <= 0.0 || sy <= 0.0 {
+        return None;
+    }
+    let x = 1.5 * p.q2 * sm / sy;
+    let (sh, ch) = (x.sinh(), x.cosh());
+    let phi_q = 2.0 * q / (sy * sy);
+    let phi_m = 3.0 * p.q1 * p.q2 * fs * sh / sy;
+    let phi_f = 2.0 * p.q1 * ch - 2.0 * p.q3 * fs;
+    let phi_sy = -2.0 * q * q / (sy * sy * sy) - 3.0 * p.q1 * p.q2 * fs * sm * sh / (sy * sy);
+    let w = (q * phi_q + sm * phi_m) / ((1.0 - porosity) * sy);
+    let a = p.nucleation.map_or(0.0, |n| {
+        let z = (matrix_plastic_strain - n.mean_strain) / n.deviation;
+        n.volume_fraction / (n.deviation * (2.0 * std::f64::consts::PI).sqrt())
+            * (-0.5 * z * z).exp()
+    });
+    let hp =
+        -(phi_sy * p.hardening_modulus * w + phi_f * kappa * ((1.0 - porosity) * phi_m + a * w));
+    let normal = 1.5 * s / q * phi_q + phi_m / 3.0 * tensor::identity();
+    let qcq = normal.dot(&(el.stiffness() * normal));
+    let crit = crate::bifurcation::closed_form::rank_one_critical_modulus(el, &normal, &normal)?;
+    Some((hp - crit.modulus) / qcq)
+}

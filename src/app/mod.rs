@@ -4,6 +4,7 @@
 
 pub mod build;
 pub mod cost;
+pub mod map;
 pub mod point;
 pub mod verify;
 
@@ -139,13 +140,11 @@ pub fn run_case(file: &Path, out: Option<&Path>) -> Result<CaseOutcome, AppError
         .unwrap_or_else(|| default_out_dir(file));
     match kind {
         Kind::Point => point::run(file, &text, &out),
-        Kind::Map | Kind::Mpm => Err(AppError::Case(CaseError::key(
+        Kind::Map => map::run(file, &text, &out),
+        Kind::Mpm => Err(AppError::Case(CaseError::key(
             file,
             "kind",
-            format!(
-                "kind = \"{}\" is not available in this build yet",
-                kind.name()
-            ),
+            "kind = \"mpm\" is not available in this build yet",
         ))),
     }
 }

@@ -70,6 +70,22 @@ pub struct CheckConfig {
     pub tolerance: f64,
     /// Relative (default) or absolute error.
     pub relative: Option<bool>,
+    /// `"equal"` (default), `"at_most"` (pass when value ≤ reference + tolerance) or
+    /// `"at_least"` (value ≥ reference − tolerance); one-sided checks measure only the excess.
+    pub compare: Option<Compare>,
+}
+
+/// How a value is compared with its reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Compare {
+    /// |value − reference| ≤ tolerance.
+    #[default]
+    Equal,
+    /// value − reference ≤ tolerance.
+    AtMost,
+    /// reference − value ≤ tolerance.
+    AtLeast,
 }
 
 /// A resolved reference.
@@ -115,6 +131,8 @@ pub struct Check {
     pub relative: bool,
     /// MPM level.
     pub level: Option<i64>,
+    /// Two- or one-sided comparison.
+    pub compare: Compare,
 }
 
 /// Finds `name` relative to the case file's folder or any of its ancestors, then the
@@ -302,6 +320,7 @@ impl CheckConfig {
             tolerance: self.tolerance,
             relative: self.relative.unwrap_or(true),
             level: self.level,
+            compare: self.compare.unwrap_or_default(),
         })
     }
 }

@@ -6,6 +6,7 @@
 //! there; every other key is documented in `docs/cases.md`.
 
 pub mod check;
+pub mod map;
 pub mod material;
 pub mod path;
 
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use check::{build_checks, At, Check, CheckConfig, Reference};
+pub use check::{build_checks, At, Check, CheckConfig, Compare, Reference};
 pub use material::{BifurcationConfig, DecohesionConfig, MaterialConfig, TangentChoice};
 pub use path::PathConfig;
 

@@ -25,6 +25,8 @@ pub struct SolverSettings {
     pub max_iterations: usize,
     /// How many times a step may be halved (2^max_cuts sub-steps at most).
     pub max_cuts: usize,
+    /// End the run at the first located onset (onset maps need nothing after it).
+    pub stop_at_onset: bool,
 }
 
 impl Default for SolverSettings {
@@ -33,6 +35,7 @@ impl Default for SolverSettings {
             tolerance: 1e-10,
             max_iterations: 30,
             max_cuts: 12,
+            stop_at_onset: false,
         }
     }
 }

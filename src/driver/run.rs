@@ -245,6 +245,9 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
             }
         }
         records.push(ctx.record(&cur, sample));
+        if settings.stop_at_onset && onset.is_some() {
+            break;
+        }
     }
     Ok(PointRun {
         records,

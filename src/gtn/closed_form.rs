@@ -116,12 +116,7 @@ pub fn hydrostatic_path_at_porosity(
     let lim = |g: f64| hydrostatic_limit_stress(sy, params.q1, params.q2, params.q3, g);
     let sm = sign * lim(f);
     let ev_p = ((1.0 - f0) / (1.0 - f)).ln();
-    let em = quadrature(
-        |g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)),
-        f0,
-        f,
-        400,
-    );
+    let em = quadrature(|g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)), f0, f, 400);
     Ok(HydrostaticPoint {
         porosity: f,
         mean_stress: sm,
@@ -160,7 +155,8 @@ pub fn hydrostatic_path(
     let ev_of = |f: f64| -> f64 {
         let sign = if f >= f0 { 1.0 } else { -1.0 };
         ((1.0 - f0) / (1.0 - f)).ln()
-            + sign * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
+            + sign
+                * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
                 / k
     };
     if volumetric_strain > 0.0 {
@@ -337,8 +333,14 @@ mod tests {
         );
         let mut p = steel([1.0, 1.0, 1.0]);
         p.porosity = 0.0;
-        assert_eq!(uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name, "porosity");
-        assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0), f64::INFINITY);
+        assert_eq!(
+            uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name,
+            "porosity"
+        );
+        assert_eq!(
+            hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0),
+            f64::INFINITY
+        );
         assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 1.0), 0.0);
     }
 }

@@ -124,7 +124,8 @@ fn yield_residuals(
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
     // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
     // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
-    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
+    let m1 =
+        (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
     let mut d1 = [0.0; 4];
     for k in 0..4 {
         d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];
@@ -161,7 +162,10 @@ fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64)
         ),
         PorosityUpdate::BackwardEuler => {
             let d = 1.0 + dev;
-            ((fn_ + dev + nucleated) / d, (1.0 - fn_ - nucleated) / (d * d))
+            (
+                (fn_ + dev + nucleated) / d,
+                (1.0 - fn_ - nucleated) / (d * d),
+            )
         }
     }
 }
@@ -195,7 +199,13 @@ where
     } else if H::ACTIVE || N::ACTIVE {
         solve_full(model, trial, want_sensitivity)
     } else {
-        solve_reduced(model, trial, model.params.yield_stress, 0.0, want_sensitivity)
+        solve_reduced(
+            model,
+            trial,
+            model.params.yield_stress,
+            0.0,
+            want_sensitivity,
+        )
     }
 }
 
@@ -691,7 +701,11 @@ where
             let mut accepted = false;
             for _ in 0..40 {
                 let mut yn = y + alpha * step;
-                yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
+                yn[1] = if pinned {
+                    0.0
+                } else {
+                    yn[1].clamp(0.0, deq_max)
+                };
                 yn[2] = yn[2].clamp(trial.em, em_max);
                 let nuc = nucleated(yn[2]).0;
                 let mut f_carried = None;
@@ -713,7 +727,12 @@ where
                 }
                 // f* ≤ cap, and normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
                 let clamped = yn[0]
-                    .min(volumetric_of_porosity(update, trial.f, nuc, model.cap_porosity))
+                    .min(volumetric_of_porosity(
+                        update,
+                        trial.f,
+                        nuc,
+                        model.cap_porosity,
+                    ))
                     .clamp(dev_lo, dev_hi);
                 if clamped != yn[0] {
                     yn[0] = clamped;
@@ -818,10 +837,7 @@ pub(crate) const CLOSED_POROSITY: f64 = 1e-100;
 ///
 /// `force` skips the test (used when the bracketing solve finds no root in compression).
 /// `sy` and `nucleated` are the frozen flow stress and nucleated fraction of the reduced solve.
-fn closed_voids<C: CoalescenceLaw>(
-    sys: &Reduced<'_, C>,
-    force: bool,
-) -> Option<Return> {
+fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<Return> {
     let trial = &sys.trial;
     if trial.sm >= 0.0 {
         return None;
@@ -864,7 +880,10 @@ fn closed_voids<C: CoalescenceLaw>(
         sy,
         fs,
         kappa,
-        sensitivity: Some([[0.0, 0.0], [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }]]),
+        sensitivity: Some([
+            [0.0, 0.0],
+            [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
+        ]),
     }))
 }
 

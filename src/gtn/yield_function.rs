@@ -49,7 +49,11 @@ impl YieldTerms {
         let u = q / sy;
         // ln cosh|x| = |x| + ln(1 + e^{−2|x|}) − ln 2, exact and overflow-free
         let ln_cosh = ax + (-2.0 * ax).exp().ln_1p() - std::f64::consts::LN_2;
-        let ln_a = if u > 0.0 { 2.0 * u.ln() } else { f64::NEG_INFINITY };
+        let ln_a = if u > 0.0 {
+            2.0 * u.ln()
+        } else {
+            f64::NEG_INFINITY
+        };
         let ln_c = if fs > 0.0 {
             (2.0 * q1 * fs).ln() + ln_cosh
         } else {

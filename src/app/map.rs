@@ -1,0 +1,400 @@
+//! `kind = "map"`: bifurcation-onset maps over triaxiality × Lode parameter.
+//!
+//! ```text
+//! each point: proportional principal stress path, s22 = a s11, s33 = b s11 (case::map::stress_ratios),
+//!             e11 driven from 0 to max_strain, shear stresses free, stop at the first onset
+//! onset_strain = e11 at the onset,  normal_angle_deg = ∠(n, e1),  opening_fraction = |m·n|
+//! ```
+//! The points run in parallel (rayon); each one calls the same kernel and driver as a point run.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use super::build::{self, MaterialSpec};
+use super::point::{add_mode_measures, collect};
+use super::{summary_head, AppError, CaseOutcome};
+use crate::case::check::At;
+use crate::case::map::{stress_ratios, MapCase};
+use crate::case::{self, build_checks, CaseError, Check, Kind, TangentChoice};
+use crate::checks::{self, CheckOutcome, Row, RunResults};
+use crate::driver::{
+    run_path, Control, LoadingPath, LocalizationProbe, LocalizationSample, SolverSettings,
+    StepProbe,
+};
+use crate::formulas;
+use crate::material::{Behaviour, BehaviourVisitor};
+use crate::report::plot::{write_heat_map, HeatMap};
+use crate::report::{self, Table};
+
+/// The `map.csv` columns fixed by interface.md.
+pub const MAP_COLUMNS: [&str; 6] = [
+    "triaxiality",
+    "lode",
+    "onset_strain",
+    "onset_porosity",
+    "normal_angle_deg",
+    "opening_fraction",
+];
+
+/// |det_a_ratio| below which a located onset is a root of det A (continuous onset); above it
+/// the ratio jumped below zero at first yield (the onset is the yield point itself).
+pub const CONTINUOUS_ONSET: f64 = 1e-6;
+
+/// One map point.
+#[derive(Debug, Clone)]
+pub struct MapPoint {
+    /// Triaxiality T.
+    pub triaxiality: f64,
+    /// Lode parameter L.
+    pub lode: f64,
+    /// The onset row (history columns + measures), if the path localized before max_strain.
+    pub onset: Option<Row>,
+    /// Why the point could not be computed, if it could not.
+    pub error: Option<String>,
+}
+
+/// A validated map case.
+#[derive(Debug, Clone)]
+pub struct PreparedMap {
+    file: PathBuf,
+    case: MapCase,
+    spec: MaterialSpec,
+    triaxiality: Vec<f64>,
+    lode: Vec<f64>,
+    settings: SolverSettings,
+    checks: Vec<Check>,
+}
+
+/// Parses and validates a map case.
+pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
+    let case: MapCase = case::parse_toml(file, text)?;
+    let tangent = case.bifurcation.map(|b| b.tangent).unwrap_or_default();
+    let spec = build::material_spec(file, &case.material, None, tangent, true)?;
+    let (triaxiality, lode) = case.map.axes(file)?;
+    let mut settings = case.solver.settings(file)?;
+    settings.stop_at_onset = true;
+    let checks = build_checks(file, &case.check, &formulas::known)?;
+    for (i, c) in checks.iter().enumerate() {
+        if !matches!(c.at, At::End | At::Onset) {
+            return Err(CaseError::key(
+                file,
+                format!("check[{i}].at"),
+                "map checks read each point's onset; use \"onset\" (or leave `at` out)",
+            ));
+        }
+        if matches!(c.reference, case::Reference::Table { .. }) {
+            return Err(CaseError::key(
+                file,
+                format!("check[{i}].csv"),
+                "map checks take a `value` or a `formula`",
+            ));
+        }
+    }
+    Ok(PreparedMap {
+        file: file.to_path_buf(),
+        case,
+        spec,
+        triaxiality,
+        lode,
+        settings,
+        checks,
+    })
+}
+
+fn point_path(m: &PreparedMap, t: f64, l: f64) -> LoadingPath {
+    let (a, b) = stress_ratios(t, l);
+    let free = || Control::Stress(vec![0.0, 0.0]);
+    LoadingPath {
+        times: vec![0.0, 1.0],
+        steps: vec![m.case.map.steps],
+        controls: [
+            Control::Strain(vec![0.0, m.case.map.max_strain]),
+            Control::Ratio { of: 0, factor: a },
+            Control::Ratio { of: 0, factor: b },
+            free(),
+            free(),
+            free(),
+        ],
+    }
+}
+
+struct RunMap<'a> {
+    m: &'a PreparedMap,
+    progress: &'a ProgressBar,
+}
+
+impl RunMap<'_> {
+    fn go<B: Behaviour, P: StepProbe<B, Sample = LocalizationSample>>(
+        &self,
+        b: &B,
+        probe: &P,
+    ) -> Vec<MapPoint> {
+        let m = self.m;
+        let grid: Vec<(f64, f64)> = m
+            .lode
+            .iter()
+            .flat_map(|&l| m.triaxiality.iter().map(move |&t| (t, l)))
+            .collect();
+        let virgin = LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
+        grid.par_iter()
+            .map(|&(t, l)| {
+                let path = point_path(m, t, l);
+                let result = run_path(b, &path, &m.settings, probe, virgin);
+                self.progress.inc(1);
+                let (onset, error) = match result {
+                    Err(e) => (None, Some(e.to_string())),
+                    Ok(run) => {
+                        let (results, _) = collect(&run, None, false);
+                        (results.onset, None)
+                    }
+                };
+                let onset = onset.map(|mut row| {
+                    add_mode_measures(&mut row);
+                    row.insert("onset_strain".into(), row["e11"]);
+                    row.insert("onset_porosity".into(), row["porosity"]);
+                    row.insert("triaxiality".into(), t);
+                    row.insert("lode".into(), l);
+                    if let Some(p) = m.spec.gtn() {
+                        let s = crate::tensor::from_components(
+                            ["s11", "s22", "s33", "s23", "s13", "s12"].map(|c| row[c]),
+                        );
+                        if let Some(r) = formulas::gtn_localization_residual(
+                            p,
+                            &s,
+                            row["porosity"],
+                            row["matrix_plastic_strain"],
+                        ) {
+                            row.insert("localization_residual".into(), r);
+                            // A root of det A inside the plastic range (not a jump at first yield).
+                            if row["det_a_ratio"].abs() < CONTINUOUS_ONSET {
+                                row.insert("continuous_onset_residual".into(), r);
+                            }
+                        }
+                    }
+                    row
+                });
+                MapPoint {
+                    triaxiality: t,
+                    lode: l,
+                    onset,
+                    error,
+                }
+            })
+            .collect()
+    }
+}
+
+impl BehaviourVisitor for RunMap<'_> {
+    type Output = Vec<MapPoint>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Vec<MapPoint> {
+        match self
+            .m
+            .case
+            .bifurcation
+            .map(|c| c.tangent)
+            .unwrap_or_default()
+        {
+            TangentChoice::Continuum => self.go(&b, &LocalizationProbe::<false>),
+            TangentChoice::Consistent => self.go(&b, &LocalizationProbe::<true>),
+        }
+    }
+}
+
+/// A progress bar on a terminal, hidden otherwise (interface.md).
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    if std::io::stderr().is_terminal() {
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(what.to_string());
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
+/// Runs every map point.
+pub fn simulate(m: &PreparedMap) -> Result<Vec<MapPoint>, AppError> {
+    let progress = progress_bar((m.triaxiality.len() * m.lode.len()) as u64, "map points");
+    let points = build::dispatch(
+        &m.spec,
+        RunMap {
+            m,
+            progress: &progress,
+        },
+    )
+    .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?;
+    progress.finish_and_clear();
+    Ok(points)
+}
+
+/// Evaluates each check on every point with an onset; the worst point is reported.
+pub fn evaluate_checks(m: &PreparedMap, points: &[MapPoint]) -> Vec<CheckOutcome> {
+    let f =
+        |name: &str, quantity: &str, row: &Row| formulas::evaluate(&m.spec, name, quantity, row);
+    m.checks
+        .iter()
+        .map(|c| {
+            let mut worst: Option<CheckOutcome> = None;
+            let mut count = 0;
+            for p in points {
+                let Some(row) = &p.onset else { continue };
+                if !row.contains_key(&c.quantity) {
+                    continue;
+                }
+                let mut history = Table::new(&row.keys().collect::<Vec<_>>());
+                history.push(row.values().copied().collect());
+                let c_end = Check {
+                    at: At::End,
+                    ..c.clone()
+                };
+                let o = checks::evaluate(
+                    &c_end,
+                    &RunResults {
+                        history,
+                        onset: None,
+                        scalars: Row::new(),
+                    },
+                    &f,
+                );
+                count += 1;
+                let worse = match &worst {
+                    None => true,
+                    Some(w) => {
+                        !o.pass && w.pass
+                            || (o.pass == w.pass && (o.error > w.error || o.error.is_nan()))
+                    }
+                };
+                if worse {
+                    worst = Some(CheckOutcome {
+                        note: format!(
+                            "worst of the map points, at T = {:.4}, L = {:.4}",
+                            p.triaxiality, p.lode
+                        ),
+                        ..o
+                    });
+                }
+            }
+            let mut o = worst.unwrap_or(CheckOutcome {
+                name: c.name.clone(),
+                quantity: c.quantity.clone(),
+                value: f64::NAN,
+                reference: f64::NAN,
+                error: f64::NAN,
+                tolerance: c.tolerance,
+                pass: false,
+                note: "no map point reached an onset".into(),
+            });
+            o.note = format!("{} ({count} points)", o.note);
+            o
+        })
+        .collect()
+}
+
+fn heat_maps(m: &PreparedMap, points: &[MapPoint], out: &Path) -> Result<(), AppError> {
+    let (nt, nl) = (m.triaxiality.len(), m.lode.len());
+    for (col, label) in [
+        ("onset_strain", "onset strain e11"),
+        ("onset_porosity", "porosity at onset"),
+        ("normal_angle_deg", "angle between n and e1 (deg)"),
+        ("opening_fraction", "opening fraction |m·n|"),
+    ] {
+        let z = (0..nl)
+            .map(|il| {
+                (0..nt)
+                    .map(|it| {
+                        points[il * nt + it]
+                            .onset
+                            .as_ref()
+                            .and_then(|r| r.get(col).copied())
+                    })
+                    .collect()
+            })
+            .collect();
+        write_heat_map(
+            &out.join(format!("map_{col}")),
+            &HeatMap {
+                title: format!(
+                    "{}: {label}",
+                    if m.case.title.is_empty() {
+                        "onset map"
+                    } else {
+                        &m.case.title
+                    }
+                ),
+                x_label: "triaxiality T".into(),
+                y_label: "Lode parameter L".into(),
+                z_label: label.into(),
+                x: m.triaxiality.clone(),
+                y: m.lode.clone(),
+                z,
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// Runs a map case end to end.
+pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
+    let start = Instant::now();
+    let m = prepare(file, text)?;
+    let points = simulate(&m)?;
+    if let Some(p) = points.iter().find(|p| p.error.is_some()) {
+        return Err(AppError::Run {
+            file: m.file.clone(),
+            message: format!(
+                "map point T = {}, L = {}: {}",
+                p.triaxiality,
+                p.lode,
+                p.error.as_deref().unwrap_or_default()
+            ),
+        });
+    }
+    let mut table = Table::new(&MAP_COLUMNS);
+    for p in &points {
+        let v = |c: &str| p.onset.as_ref().and_then(|r| r.get(c).copied());
+        table.push_optional(vec![
+            Some(p.triaxiality),
+            Some(p.lode),
+            v("onset_strain"),
+            v("onset_porosity"),
+            v("normal_angle_deg"),
+            v("opening_fraction"),
+        ]);
+    }
+    table.write_csv(&out.join("map.csv"))?;
+    let mut effects: Vec<String> = vec!["bifurcation".into()];
+    if m.case.output.plots {
+        heat_maps(&m, &points, out)?;
+        effects.push("plots".into());
+    }
+    let outcomes = evaluate_checks(&m, &points);
+    let onsets = points.iter().filter(|p| p.onset.is_some()).count();
+    let mut summary = summary_head(
+        &m.file,
+        Kind::Map,
+        &m.case.title,
+        &effects,
+        m.case.map.steps,
+        start.elapsed().as_secs_f64(),
+        &outcomes,
+    );
+    summary.insert("points".into(), json!(points.len()));
+    summary.insert("onsets".into(), json!(onsets));
+    summary.insert("steps_per_point".into(), json!(m.case.map.steps));
+    let value = Value::Object(summary);
+    report::write_json(&out.join("summary.json"), &value)?;
+    Ok(CaseOutcome {
+        file: file.to_path_buf(),
+        kind: Kind::Map,
+        checks: outcomes,
+        summary: value,
+    })
+}
