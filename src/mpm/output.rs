@@ -1,0 +1,255 @@
+//! Output files of an MPM study (interface.md "MPM runs"), all written atomically through
+//! [`crate::report`]:
+//! - `free_surface_velocity.csv`: `cell_size,time,velocity` (SI), all levels stacked; a
+//!   velocity sweep adds a fourth column `impact_velocity`;
+//! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs;
+//! - `profiles.csv`: final-state `impact_velocity,cell_size,body,x,stress,porosity,
+//!   matrix_plastic_strain,failed` per particle;
+//! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm).
+//!
+//! The `levels` array for `summary.json` is returned, not written: the caller adds it to the
+//! common summary fields.
+
+use std::path::Path;
+
+use serde_json::{json, Value};
+
+use super::study::{LevelResult, StudyResult};
+use crate::report::plot::{write_line_plot, LinePlot, Series};
+use crate::report::{json_number, ReportError, Table};
+
+fn is_sweep(result: &StudyResult) -> bool {
+    result.scene.velocities().len() > 1
+}
+
+fn label(result: &StudyResult, level: &LevelResult) -> String {
+    let h = format!("h = {} mm", level.cell_size * 1e3);
+    if is_sweep(result) {
+        format!("v = {} m/s, {h}", level.impact_velocity)
+    } else {
+        h
+    }
+}
+
+/// The `levels` entries of `summary.json`, one per level.
+///
+/// ```text
+/// cell_size, particles, steps, wall_seconds, final_free_surface_velocity,
+/// pullback_velocity, spall_strength (½ ρ c_L Δu_fs), dissipated_plastic_per_area,
+/// dissipated_decohesion_per_area, energy_error
+/// ```
+/// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
+/// `dissipated_viscous_per_area`, `max_energy_error` and `interface_gap`.
+/// Absent values (no pullback) are `null`.
+pub fn levels_json(result: &StudyResult) -> Value {
+    Value::Array(
+        result
+            .levels
+            .iter()
+            .map(|l| {
+                let opt = |x: Option<f64>| x.map(json_number).unwrap_or(Value::Null);
+                json!({
+                    "cell_size": json_number(l.cell_size),
+                    "particles": l.particles,
+                    "steps": l.steps,
+                    "wall_seconds": json_number(l.wall_seconds),
+                    "final_free_surface_velocity": json_number(l.signal.final_velocity),
+                    "pullback_velocity": opt(l.signal.pullback_velocity),
+                    "spall_strength": opt(l.signal.spall_strength),
+                    "dissipated_plastic_per_area": json_number(l.ledger.plastic),
+                    "dissipated_decohesion_per_area": json_number(l.ledger.decohesion),
+                    "energy_error": json_number(l.ledger.error()),
+                    "impact_velocity": json_number(l.impact_velocity),
+                    "effective_length": json_number(l.effective_length),
+                    "max_free_surface_velocity": json_number(l.signal.max_velocity),
+                    "dissipated_viscous_per_area": json_number(l.ledger.viscous),
+                    "max_energy_error": json_number(l.max_energy_error),
+                    "interface_gap": json_number(l.interface_gap),
+                })
+            })
+            .collect(),
+    )
+}
+
+/// Writes every MPM output into `dir` and returns the `levels` array for `summary.json`.
+pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportError> {
+    let sweep = is_sweep(result);
+    let mut columns = vec!["cell_size", "time", "velocity"];
+    if sweep {
+        columns.push("impact_velocity");
+    }
+    let mut fs = Table::new(&columns);
+    for l in &result.levels {
+        for &(t, u) in &l.free_surface {
+            let mut row = vec![l.cell_size, t, u];
+            if sweep {
+                row.push(l.impact_velocity);
+            }
+            fs.push(row);
+        }
+    }
+    fs.write_csv(&dir.join("free_surface_velocity.csv"))?;
+    write_line_plot(
+        &dir.join("free_surface_velocity"),
+        &LinePlot {
+            title: "Free-surface velocity".into(),
+            x_label: "time (µs)".into(),
+            y_label: "free-surface velocity (m/s)".into(),
+            series: result
+                .levels
+                .iter()
+                .map(|l| {
+                    Series::line(
+                        label(result, l),
+                        l.free_surface.iter().map(|&(t, u)| (t * 1e6, u)).collect(),
+                    )
+                })
+                .collect(),
+            log_x: false,
+            log_y: false,
+        },
+    )?;
+    let mut prof = Table::new(&[
+        "impact_velocity",
+        "cell_size",
+        "body",
+        "x",
+        "stress",
+        "porosity",
+        "matrix_plastic_strain",
+        "failed",
+    ]);
+    for l in &result.levels {
+        let p = &l.profile;
+        for i in 0..p.position.len() {
+            prof.push(vec![
+                l.impact_velocity,
+                l.cell_size,
+                p.body[i] as f64,
+                p.position[i],
+                p.stress[i],
+                p.porosity[i],
+                p.matrix_plastic_strain[i],
+                if p.failed[i] { 1.0 } else { 0.0 },
+            ]);
+        }
+    }
+    prof.write_csv(&dir.join("profiles.csv"))?;
+    let profile_plot =
+        |stem: &str, title: &str, y_label: &str, value: &dyn Fn(&LevelResult, usize) -> f64| {
+            write_line_plot(
+                &dir.join(stem),
+                &LinePlot {
+                    title: title.into(),
+                    x_label: "x (mm)".into(),
+                    y_label: y_label.into(),
+                    series: result
+                        .levels
+                        .iter()
+                        .map(|l| {
+                            Series::line(
+                                label(result, l),
+                                (0..l.profile.position.len())
+                                    .map(|i| (l.profile.position[i] * 1e3, value(l, i)))
+                                    .collect(),
+                            )
+                        })
+                        .collect(),
+                    log_x: false,
+                    log_y: false,
+                },
+            )
+        };
+    profile_plot(
+        "porosity_profile",
+        &format!("Porosity at t = {} µs", result.scene.end_time * 1e6),
+        "porosity",
+        &|l, i| l.profile.porosity[i],
+    )?;
+    profile_plot(
+        "stress_profile",
+        &format!("Axial stress at t = {} µs", result.scene.end_time * 1e6),
+        "σ11 (MPa)",
+        &|l, i| l.profile.stress[i] * 1e-6,
+    )?;
+    Ok(levels_json(result))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::elastic::Elastic;
+    use crate::elasticity::IsotropicElasticity;
+    use crate::mpm::{run_study, Scene};
+
+    fn study() -> StudyResult {
+        let s: Scene = toml::from_str(
+            r#"
+            flyer_thickness = 0.002
+            target_thickness = 0.004
+            impact_velocity = 100
+            end_time = 1e-6
+            particles_per_cell = 2
+            cell_sizes = [1e-3, 5e-4]
+            cfl = 0.5
+        "#,
+        )
+        .unwrap();
+        run_study(
+            &s,
+            7850.0,
+            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
+            false,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn write_outputs_works() {
+        let r = study();
+        let dir = std::env::temp_dir().join(format!("voidlab-mpm-out-{}", std::process::id()));
+        let levels = write_outputs(&dir, &r).unwrap();
+        for f in [
+            "free_surface_velocity.csv",
+            "free_surface_velocity.png",
+            "free_surface_velocity.svg",
+            "profiles.csv",
+            "porosity_profile.png",
+            "stress_profile.svg",
+        ] {
+            assert!(dir.join(f).exists(), "{f}");
+        }
+        let text = std::fs::read_to_string(dir.join("free_surface_velocity.csv")).unwrap();
+        assert_eq!(text.lines().next(), Some("cell_size,time,velocity"));
+        let rows = r.levels.iter().map(|l| l.free_surface.len()).sum::<usize>();
+        assert_eq!(text.lines().count(), rows + 1);
+        let arr = levels.as_array().unwrap();
+        assert_eq!(arr.len(), 2);
+        for key in [
+            "cell_size",
+            "particles",
+            "steps",
+            "wall_seconds",
+            "final_free_surface_velocity",
+            "pullback_velocity",
+            "spall_strength",
+            "dissipated_plastic_per_area",
+            "dissipated_decohesion_per_area",
+            "energy_error",
+        ] {
+            assert!(arr[0].get(key).is_some(), "{key}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn write_outputs_handles_errors() {
+        // A file where the directory should be: a ReportError naming the path, no panic.
+        let r = study();
+        let file = std::env::temp_dir().join(format!("voidlab-mpm-blocker-{}", std::process::id()));
+        std::fs::write(&file, b"x").unwrap();
+        let e = write_outputs(&file.join("sub"), &r).unwrap_err();
+        assert!(e.to_string().contains("voidlab-mpm-blocker"), "{e}");
+        let _ = std::fs::remove_file(&file);
+    }
+}

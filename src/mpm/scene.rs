@@ -1,0 +1,257 @@
+//! The `[scene]` table of an MPM case (interface.md "MPM runs"), with validation.
+//!
+//! Keys fixed by the interface: `flyer_thickness`, `target_thickness`, `impact_velocity`,
+//! `end_time`, `particles_per_cell`, `cell_sizes`, `cfl`. Keys added here (documented for
+//! `docs/cases.md`): `impact_velocities` (a velocity sweep, replacing `impact_velocity`) and
+//! `shape_function` (`"gimp"`, the default, or `"linear"`), `viscosity_linear` and
+//! `viscosity_quadratic` (artificial bulk viscosity, default 0 = off).
+
+use serde::Deserialize;
+
+use super::shape::ShapeFunction;
+use crate::error::{check_range, ParameterError};
+
+/// Largest particle count per cell accepted (more gives no benefit in 1D and costs time).
+pub const MAX_PARTICLES_PER_CELL: usize = 16;
+
+/// The flyer-plate scene.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Flyer thickness h_f (m).
+    pub flyer_thickness: f64,
+    /// Target thickness h_t (m).
+    pub target_thickness: f64,
+    /// Flyer velocity at impact, moving `+x` toward the target at rest (m/s).
+    #[serde(default)]
+    pub impact_velocity: Option<f64>,
+    /// A list of impact velocities (velocity sweep), used instead of `impact_velocity`.
+    #[serde(default)]
+    pub impact_velocities: Option<Vec<f64>>,
+    /// Simulated time after impact (s).
+    pub end_time: f64,
+    /// Particles per cell n_p (in 1D the decohesion length is `L_e = h/n_p`, theory D.1).
+    pub particles_per_cell: usize,
+    /// Cell sizes h (m); more than one is a mesh study.
+    pub cell_sizes: Vec<f64>,
+    /// Courant number: `Δt = cfl h / max_p(c_L F11_p + |v_p|)`, allowed `(0, 1]`.
+    pub cfl: f64,
+    /// Shape function (default GIMP).
+    #[serde(default)]
+    pub shape_function: ShapeFunction,
+    /// Linear artificial-viscosity coefficient c1 (default 0, off), see [`Scene::viscous_stress`].
+    #[serde(default)]
+    pub viscosity_linear: f64,
+    /// Quadratic (von Neumann–Richtmyer) artificial-viscosity coefficient c2 (default 0, off).
+    #[serde(default)]
+    pub viscosity_quadratic: f64,
+}
+
+impl Scene {
+    /// Checks every key and returns the first violation, naming the key and its allowed range.
+    ///
+    /// ```text
+    /// h_f, h_t, end_time, h > 0;  1 ≤ n_p ≤ 16;  0 < cfl ≤ 1;  v > 0;
+    /// h_f/h and h_t/h integers (a node sits on the impact plane and every particle has
+    /// the same size, so L_e = h/n_p exactly)
+    /// ```
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let pos = |name, v| check_range(name, v, 0.0, false, f64::INFINITY, false);
+        pos("flyer_thickness", self.flyer_thickness)?;
+        pos("target_thickness", self.target_thickness)?;
+        pos("end_time", self.end_time)?;
+        check_range("cfl", self.cfl, 0.0, false, 1.0, true)?;
+        check_range(
+            "viscosity_linear",
+            self.viscosity_linear,
+            0.0,
+            true,
+            2.0,
+            true,
+        )?;
+        check_range(
+            "viscosity_quadratic",
+            self.viscosity_quadratic,
+            0.0,
+            true,
+            4.0,
+            true,
+        )?;
+        check_range(
+            "particles_per_cell",
+            self.particles_per_cell as f64,
+            1.0,
+            true,
+            MAX_PARTICLES_PER_CELL as f64,
+            true,
+        )?;
+        match (&self.impact_velocity, &self.impact_velocities) {
+            (Some(v), None) => pos("impact_velocity", *v)?,
+            (None, Some(list)) if !list.is_empty() => {
+                for v in list {
+                    pos("impact_velocities", *v)?;
+                }
+            }
+            (None, Some(_)) => {
+                return Err(ParameterError::new(
+                    "impact_velocities",
+                    f64::NAN,
+                    "a non-empty list of velocities in (0, inf)",
+                ))
+            }
+            (Some(v), Some(_)) => {
+                return Err(ParameterError::new(
+                    "impact_velocity",
+                    *v,
+                    "absent when impact_velocities is given (give one of the two)",
+                ))
+            }
+            (None, None) => {
+                return Err(ParameterError::new(
+                    "impact_velocity",
+                    f64::NAN,
+                    "(0, inf); required unless impact_velocities is given",
+                ))
+            }
+        }
+        if self.cell_sizes.is_empty() {
+            return Err(ParameterError::new(
+                "cell_sizes",
+                f64::NAN,
+                "a non-empty list of sizes in (0, inf)",
+            ));
+        }
+        for &h in &self.cell_sizes {
+            pos("cell_sizes", h)?;
+            for t in [self.flyer_thickness, self.target_thickness] {
+                let n = t / h;
+                if (n - n.round()).abs() > 1e-6 * n.max(1.0) || n.round() < 1.0 {
+                    return Err(ParameterError::new(
+                        "cell_sizes",
+                        h,
+                        "sizes that divide flyer_thickness and target_thickness into whole cells",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The impact velocities to run (one, or the sweep).
+    pub fn velocities(&self) -> Vec<f64> {
+        match (&self.impact_velocity, &self.impact_velocities) {
+            (Some(v), _) => vec![*v],
+            (None, Some(list)) => list.clone(),
+            (None, None) => Vec::new(),
+        }
+    }
+
+    /// The decohesion element length of a level (theory D.1, 1D bar of unit section).
+    ///
+    /// ```text
+    /// L_e = V_p/A = h/n_p
+    /// ```
+    pub fn effective_length(&self, cell_size: f64) -> f64 {
+        cell_size / self.particles_per_cell as f64
+    }
+
+    /// Artificial bulk viscosity, acting in compression only (von Neumann & Richtmyer 1950,
+    /// with Landshoff's linear term), as an extra axial stress on the grid forces.
+    ///
+    /// ```text
+    /// σ_v = −ρ h (c1 c_L |L| + c2 h L²)   if L = Ḟ11/F11 < 0,   else 0;   ρ = ρ0/F11
+    /// ```
+    /// It spreads a shock over a few cells instead of letting it ring; its work is a ledger
+    /// term of its own (`energy.rs`). Zero when both coefficients are zero.
+    pub fn viscous_stress(&self, density: f64, cell_size: f64, wave_speed: f64, rate: f64) -> f64 {
+        if rate < 0.0 {
+            -density
+                * cell_size
+                * (self.viscosity_linear * wave_speed * (-rate)
+                    + self.viscosity_quadratic * cell_size * rate * rate)
+        } else {
+            0.0
+        }
+    }
+
+    /// Number of whole cells in a thickness.
+    pub fn cells(thickness: f64, cell_size: f64) -> usize {
+        (thickness / cell_size).round() as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = r#"
+        flyer_thickness = 0.005
+        target_thickness = 0.01
+        impact_velocity = 500
+        end_time = 5e-6
+        particles_per_cell = 3
+        cell_sizes = [1e-3, 5e-4]
+        cfl = 0.5
+    "#;
+
+    #[test]
+    fn scene_works() {
+        let s: Scene = toml::from_str(TEXT).unwrap();
+        s.validate().unwrap();
+        assert_eq!(s.velocities(), vec![500.0]);
+        assert_eq!(s.shape_function, ShapeFunction::Gimp);
+        assert!((s.effective_length(1e-3) - 1e-3 / 3.0).abs() < 1e-18);
+        assert_eq!(Scene::cells(0.01, 5e-4), 20);
+        // Viscosity: zero in tension, −ρ h (c1 c |L| + c2 h L²) in compression.
+        let mut v = s.clone();
+        v.viscosity_linear = 0.2;
+        v.viscosity_quadratic = 1.0;
+        assert_eq!(v.viscous_stress(7850.0, 1e-3, 5958.0, 1e4), 0.0);
+        let q = v.viscous_stress(7850.0, 1e-3, 5958.0, -1e4);
+        assert!((q + 7850.0 * 1e-3 * (0.2 * 5958.0 * 1e4 + 1e-3 * 1e8)).abs() < 1e-6 * q.abs());
+    }
+
+    #[test]
+    fn scene_handles_errors() {
+        let unknown = format!("{TEXT}\nflyer_speed = 3");
+        let e = toml::from_str::<Scene>(&unknown).unwrap_err().to_string();
+        assert!(e.contains("flyer_speed"), "{e}");
+        let bad = |from: &str, to: &str| {
+            let s: Scene = toml::from_str(&TEXT.replace(from, to)).unwrap();
+            s.validate().unwrap_err()
+        };
+        let e = bad("cfl = 0.5", "cfl = 1.5");
+        assert_eq!(e.name, "cfl");
+        assert_eq!(e.allowed, "(0, 1]");
+        assert_eq!(
+            bad("cell_sizes = [1e-3, 5e-4]", "cell_sizes = [3e-3]").name,
+            "cell_sizes"
+        );
+        assert_eq!(
+            bad("cell_sizes = [1e-3, 5e-4]", "cell_sizes = []").name,
+            "cell_sizes"
+        );
+        assert_eq!(
+            bad("particles_per_cell = 3", "particles_per_cell = 0").name,
+            "particles_per_cell"
+        );
+        assert_eq!(
+            bad("impact_velocity = 500", "impact_velocity = -1").name,
+            "impact_velocity"
+        );
+        assert_eq!(bad("impact_velocity = 500", "").name, "impact_velocity");
+        assert_eq!(
+            bad(
+                "impact_velocity = 500",
+                "impact_velocity = 5\nimpact_velocities = [1]"
+            )
+            .name,
+            "impact_velocity"
+        );
+        assert_eq!(bad("end_time = 5e-6", "end_time = 0").name, "end_time");
+        assert_eq!(
+            bad("cfl = 0.5", "cfl = 0.5\nviscosity_linear = -1").name,
+            "viscosity_linear"
+        );
+    }
+}

@@ -1,0 +1,273 @@
+//! The mesh study: one flyer-plate run per cell size (and per impact velocity of a sweep).
+//!
+//! The behaviour is built per level by `make_behaviour(h)` because decohesion needs
+//! `L_e = h/n_p` (theory D.1); every level is an independent run from the same scene.
+
+use std::io::IsTerminal;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::body::{FLYER, TARGET};
+use super::energy::EnergyLedger;
+use super::scene::Scene;
+use super::signal::{analyse, SpallSignal};
+use super::step::Simulation;
+use super::MpmError;
+use crate::error::MaterialError;
+use crate::material::Behaviour;
+
+/// Steps between two evaluations of the energy ledger (its maximum residual over time).
+const LEDGER_INTERVAL: usize = 8;
+
+/// Final-state profiles along the bar, one entry per particle (flyer first).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Profile {
+    /// Body of the particle (0 flyer, 1 target).
+    pub body: Vec<usize>,
+    /// Current position (m).
+    pub position: Vec<f64>,
+    /// Axial stress σ11 (Pa).
+    pub stress: Vec<f64>,
+    /// Porosity f.
+    pub porosity: Vec<f64>,
+    /// Matrix equivalent plastic strain ε_M.
+    pub matrix_plastic_strain: Vec<f64>,
+    /// Whether the particle has failed (carries no stress).
+    pub failed: Vec<bool>,
+}
+
+/// The result of one level (one cell size, one impact velocity).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelResult {
+    /// Impact velocity (m/s).
+    pub impact_velocity: f64,
+    /// Cell size h (m).
+    pub cell_size: f64,
+    /// Decohesion element length of the level `h/n_p` (m).
+    pub effective_length: f64,
+    /// Number of particles.
+    pub particles: usize,
+    /// Time steps taken.
+    pub steps: usize,
+    /// Wall time of the run (s).
+    pub wall_seconds: f64,
+    /// Free-surface velocity record `(t, u_fs)`, from `t = 0`.
+    pub free_surface: Vec<(f64, f64)>,
+    /// Peak, pullback and spall strength of the record.
+    pub signal: SpallSignal,
+    /// Energy terms at the end time (J/m²).
+    pub ledger: EnergyLedger,
+    /// Largest energy residual seen during the run.
+    pub max_energy_error: f64,
+    /// Largest particle displacement per step over the cell size.
+    pub max_cell_fraction: f64,
+    /// Final momentum per area of the flyer and the target (kg/(m s)).
+    pub body_momentum: [f64; 2],
+    /// Final gap between flyer and target (m); positive once they have separated.
+    pub interface_gap: f64,
+    /// Final-state profiles.
+    pub profile: Profile,
+}
+
+/// All levels of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyResult {
+    /// The scene that was run.
+    pub scene: Scene,
+    /// Density (kg/m³).
+    pub density: f64,
+    /// Elastic longitudinal wave speed c_L (m/s).
+    pub wave_speed: f64,
+    /// Active effects of the behaviour (from the finest level's behaviour).
+    pub effects: Vec<&'static str>,
+    /// One entry per (velocity, cell size), velocity outer, cell sizes in scene order.
+    pub levels: Vec<LevelResult>,
+}
+
+/// Runs one level to `end_time`; `progress(t/t_end)` is called now and then.
+pub fn run_level<B: Behaviour>(
+    scene: &Scene,
+    density: f64,
+    behaviour: &B,
+    impact_velocity: f64,
+    cell_size: f64,
+    progress: &dyn Fn(f64),
+) -> Result<LevelResult, MpmError> {
+    let start = Instant::now();
+    let mut sim = Simulation::new(behaviour, density, scene, impact_velocity, cell_size)?;
+    let end = scene.end_time;
+    let mut record = vec![(0.0, sim.free_surface_velocity())];
+    let mut max_error: f64 = 0.0;
+    while sim.time < end * (1.0 - 1e-12) {
+        let dt = sim.stable_time_step().min(end - sim.time);
+        sim.step(dt)?;
+        record.push((sim.time, sim.free_surface_velocity()));
+        if sim.steps % LEDGER_INTERVAL == 0 {
+            max_error = max_error.max(sim.ledger().error());
+            progress(sim.time / end);
+        }
+    }
+    let ledger = sim.ledger();
+    max_error = max_error.max(ledger.error());
+    let wave_speed = sim.wave_speed();
+    let signal = analyse(&record, density, wave_speed).ok_or(MpmError::NonFinite {
+        cell_size,
+        time: sim.time,
+        what: "free-surface record",
+    })?;
+    let p = &sim.particles;
+    let b = sim.behaviour();
+    let profile = Profile {
+        body: p.body.clone(),
+        position: p.position.clone(),
+        stress: (0..p.len()).map(|i| sim.stress(i)).collect(),
+        porosity: p.state.iter().map(|s| b.porosity(s)).collect(),
+        matrix_plastic_strain: p.state.iter().map(|s| b.matrix_plastic_strain(s)).collect(),
+        failed: p.state.iter().map(|s| b.failed(s)).collect(),
+    };
+    Ok(LevelResult {
+        impact_velocity,
+        cell_size,
+        effective_length: scene.effective_length(cell_size),
+        particles: p.len(),
+        steps: sim.steps,
+        wall_seconds: 0.0,
+        free_surface: record,
+        signal,
+        ledger,
+        max_energy_error: max_error,
+        max_cell_fraction: sim.max_cell_fraction,
+        body_momentum: [sim.body_momentum(FLYER), sim.body_momentum(TARGET)],
+        interface_gap: sim.interface_gap(),
+        profile,
+    })
+    .map(|mut r| {
+        r.wall_seconds = start.elapsed().as_secs_f64();
+        r
+    })
+}
+
+/// Runs every level of `scene`, building the behaviour of each from its cell size.
+///
+/// ```text
+/// for v in velocities, for h in cell_sizes:  B = make_behaviour(h)  (L_e = h/n_p),  run_level
+/// ```
+/// The progress bar (levels × time) is drawn only if `show_progress` and stderr is a terminal.
+pub fn run_study<B, F>(
+    scene: &Scene,
+    density: f64,
+    make_behaviour: F,
+    show_progress: bool,
+) -> Result<StudyResult, MpmError>
+where
+    B: Behaviour,
+    F: Fn(f64) -> Result<B, MaterialError>,
+{
+    scene.validate()?;
+    let velocities = scene.velocities();
+    let total = velocities.len() * scene.cell_sizes.len();
+    let bar = if show_progress && std::io::stderr().is_terminal() {
+        let bar =
+            ProgressBar::with_draw_target(Some(1000 * total as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})") {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let mut levels = Vec::with_capacity(total);
+    let mut effects = Vec::new();
+    let mut wave_speed = f64::NAN;
+    for &v in &velocities {
+        for &h in &scene.cell_sizes {
+            let behaviour = make_behaviour(h).map_err(|error| MpmError::Material {
+                cell_size: h,
+                time: 0.0,
+                particle: 0,
+                error,
+            })?;
+            effects = behaviour.effects();
+            wave_speed = behaviour.elasticity().longitudinal_wave_speed(density);
+            let done = levels.len() as u64;
+            bar.set_message(format!("v = {v} m/s, h = {h:e} m"));
+            let tick = |fraction: f64| bar.set_position(1000 * done + (1000.0 * fraction) as u64);
+            levels.push(run_level(scene, density, &behaviour, v, h, &tick)?);
+        }
+    }
+    bar.finish_and_clear();
+    Ok(StudyResult {
+        scene: scene.clone(),
+        density,
+        wave_speed,
+        effects,
+        levels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::elastic::Elastic;
+    use crate::elasticity::IsotropicElasticity;
+
+    fn scene(text: &str) -> Scene {
+        toml::from_str(text).unwrap()
+    }
+
+    const SCENE: &str = r#"
+        flyer_thickness = 0.002
+        target_thickness = 0.004
+        impact_velocities = [50, 100]
+        end_time = 1e-6
+        particles_per_cell = 2
+        cell_sizes = [1e-3, 5e-4]
+        cfl = 0.5
+    "#;
+
+    #[test]
+    fn run_study_works() {
+        let s = scene(SCENE);
+        let r = run_study(
+            &s,
+            7850.0,
+            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
+            false,
+        )
+        .unwrap();
+        assert_eq!(r.levels.len(), 4);
+        assert_eq!(r.levels[3].impact_velocity, 100.0);
+        assert_eq!(r.levels[1].particles, 2 * 6 * 2);
+        for l in &r.levels {
+            assert!(l
+                .free_surface
+                .iter()
+                .all(|(t, u)| t.is_finite() && u.is_finite()));
+            let (t_end, _) = *l.free_surface.last().unwrap();
+            assert!((t_end - 1e-6).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn run_study_handles_errors() {
+        let s = scene(&SCENE.replace("cfl = 0.5", "cfl = 2"));
+        let e = run_study(
+            &s,
+            7850.0,
+            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
+            false,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("cfl"), "{e}");
+        let s = scene(SCENE);
+        let e = run_study(
+            &s,
+            7850.0,
+            |_| Ok(Elastic::new(IsotropicElasticity::new(-1.0, 0.3)?)),
+            false,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("young"), "{e}");
+    }
+}
