@@ -58,7 +58,7 @@ pub fn analyse(record: &[(f64, f64)], density: f64, wave_speed: f64) -> Option<S
         time_of_max,
         pullback_velocity: spall.then_some(u_min),
         time_of_pullback: spall.then_some(t_min),
-        spall_strength: spall.then(|| 0.5 * density * wave_speed * (max_velocity - u_min)),
+        spall_strength: spall.then_some(0.5 * density * wave_speed * (max_velocity - u_min)),
         final_velocity,
     })
 }
