@@ -1,2 +1,55 @@
-//! Criterion benchmarks: mpm. (placeholder)
-fn main() {}
+//! Criterion benchmarks of the flyer-plate MPM: the finest level of the paper's mesh study
+//! (h = 62.5 µm, 720 particles, 0–5 µs), elastic and Gurson. Throughput is reported in
+//! particle-steps per second (`docs/benchmarks.md`).
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use voidlab::elastic::Elastic;
+use voidlab::elasticity::IsotropicElasticity;
+use voidlab::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
+use voidlab::material::Behaviour;
+use voidlab::mpm::{run_level, Scene};
+
+fn scene(v: f64) -> Scene {
+    toml::from_str(&format!(
+        r#"
+        flyer_thickness = 0.005
+        target_thickness = 0.01
+        impact_velocity = {v}
+        end_time = 5e-6
+        particles_per_cell = 3
+        cell_sizes = [6.25e-5]
+        cfl = 0.5
+        viscosity_linear = 0.2
+        "#
+    ))
+    .expect("bench scene")
+}
+
+fn bench_level<B: Behaviour>(c: &mut Criterion, name: &str, behaviour: &B, v: f64) {
+    let s = scene(v);
+    let probe = run_level(&s, 7850.0, behaviour, v, 6.25e-5, &|_| {}).expect("bench run");
+    let mut g = c.benchmark_group("mpm");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1))
+        .throughput(Throughput::Elements((probe.particles * probe.steps) as u64));
+    g.bench_function(name, |b| {
+        b.iter(|| run_level(&s, 7850.0, behaviour, v, 6.25e-5, &|_| {}).expect("bench run"))
+    });
+    g.finish();
+}
+
+fn mpm(c: &mut Criterion) {
+    let el = IsotropicElasticity::new(207e9, 0.3).expect("steel");
+    bench_level(c, "finest_level_elastic", &Elastic::new(el), 100.0);
+    let gurson = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(GtnParameters::gurson(
+        el, 207e6, 0.01,
+    ))
+    .expect("gurson");
+    bench_level(c, "finest_level_gurson", &gurson, 500.0);
+}
+
+criterion_group!(benches, mpm);
+criterion_main!(benches);

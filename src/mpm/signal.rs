@@ -6,9 +6,15 @@
 //! u_min   = min_{t > t_max} u_fs(t)                (t_min)
 //! spall   ⇔ max_{t > t_min} u_fs(t) − u_min > r u_max   (re-acceleration; r = 0.05)
 //! σ_spall = ½ ρ c_L (u_max − u_min)                (Novikov / Kanel acoustic estimate)
+//! u_final = mean of u_fs over the last 5 % of the record's duration
 //! ```
+//! The final velocity is a short time average because a spalled scab rings: a single last
+//! sample would pick an arbitrary phase of that ringing.
 //! Without re-acceleration the record shows no pullback (no spall); then the pullback and
 //! the spall strength are absent.
+
+/// Fraction of the record's duration averaged for the final velocity.
+pub const FINAL_WINDOW: f64 = 0.05;
 
 /// Fraction of the peak velocity by which the free surface must re-accelerate after its
 /// minimum to count as a spall pullback.
@@ -27,13 +33,20 @@ pub struct SpallSignal {
     pub time_of_pullback: Option<f64>,
     /// Acoustic spall strength ½ ρ c_L (u_max − u_min) (Pa).
     pub spall_strength: Option<f64>,
-    /// The last recorded velocity (m/s).
+    /// Mean velocity over the last [`FINAL_WINDOW`] of the record (m/s).
     pub final_velocity: f64,
 }
 
 /// Analyses a record of `(time, velocity)` pairs in time order; `None` if it is empty.
 pub fn analyse(record: &[(f64, f64)], density: f64, wave_speed: f64) -> Option<SpallSignal> {
-    let (&(_, final_velocity), _) = record.split_last()?;
+    let (&(t_end, _), _) = record.split_last()?;
+    let t_from = t_end - FINAL_WINDOW * (t_end - record[0].0);
+    let tail: Vec<f64> = record
+        .iter()
+        .filter(|(t, _)| *t >= t_from)
+        .map(|(_, u)| *u)
+        .collect();
+    let final_velocity = tail.iter().sum::<f64>() / tail.len() as f64;
     let mut imax = 0;
     for (i, &(_, u)) in record.iter().enumerate() {
         if u > record[imax].1 {
@@ -96,7 +109,8 @@ mod tests {
         assert_relative_eq!(s.pullback_velocity.unwrap(), 300.0);
         assert_relative_eq!(s.time_of_pullback.unwrap(), 2.5);
         assert_relative_eq!(s.spall_strength.unwrap(), 0.5 * 7850.0 * 5958.0 * 200.0);
-        assert_relative_eq!(s.final_velocity, 400.0);
+        // The last 5 % of [0, 4] is [3.8, 4]: samples 3.8, 3.9 (on the 420 → 400 ramp) and 4.0.
+        assert_relative_eq!(s.final_velocity, (404.0 + 402.0 + 400.0) / 3.0, max_relative = 1e-12);
         // A square pulse that returns to rest has no pullback.
         let square: Vec<(f64, f64)> = (0..100)
             .map(|i| (i as f64, if (30..60).contains(&i) { 500.0 } else { 0.0 }))

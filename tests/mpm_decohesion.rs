@@ -1,0 +1,123 @@
+//! Goal: verify the coupling of the MPM with the decohesion behaviour (theory D, E.3, E.4)
+//! on a case with known answers: an elastic steel target whose particles switch to
+//! decohesion on the plane normal to the bar (e1) when the normal traction reaches
+//! τ_n0 = 650 MPa (prescribed onset, the uniaxial-strain GTN peak of theory B.5), with
+//! L_e = h/n_p (theory D.1) and G_I = 1 kJ/m². Independent references:
+//! - E.3: the spall plane of a symmetric square-pulse impact lies h_f from the target's free
+//!   surface (x = h_t − h_f = 5 mm);
+//! - E.4: the acoustic spall strength ½ ρ c_L Δu_fs estimates the cohesive strength τ_n0;
+//! - D.3: every fully separated crack has dissipated exactly G_I per unit area, so
+//!   D_dec ≥ (separated particles) × G_I;
+//! - D.4: an L_e above the snap-back limit 2 M G_I/τ_n0² is refused with a clear error.
+//! Also: mesh convergence of the dissipation, energy balance, no NaN.
+
+use nalgebra::Vector3;
+use voidlab::decohesion::{Decohering, DecohesionParameters, JumpDirection, PrescribedOnset};
+use voidlab::elastic::Elastic;
+use voidlab::elasticity::IsotropicElasticity;
+use voidlab::error::MaterialError;
+use voidlab::mpm::{run_study, MpmError, Scene, StudyResult};
+
+const RHO: f64 = 7850.0;
+const TAU: f64 = 650e6;
+
+fn scene(cells: &[f64], v: f64) -> Scene {
+    let sizes: Vec<String> = cells.iter().map(|h| format!("{h:e}")).collect();
+    toml::from_str(&format!(
+        r#"
+        flyer_thickness = 0.005
+        target_thickness = 0.01
+        impact_velocity = {v}
+        end_time = 5e-6
+        particles_per_cell = 3
+        cell_sizes = [{}]
+        cfl = 0.5
+        viscosity_linear = 0.2
+        "#,
+        sizes.join(", ")
+    ))
+    .unwrap()
+}
+
+fn run(cells: &[f64], v: f64, opening_energy: f64) -> Result<StudyResult, MpmError> {
+    let el = IsotropicElasticity::new(207e9, 0.3).unwrap();
+    run_study(
+        &scene(cells, v),
+        RHO,
+        |h| {
+            let p = DecohesionParameters {
+                normal_strength: TAU,
+                shear_strength: TAU,
+                opening_energy,
+                shear_energy: opening_energy,
+                effective_length: h / 3.0,
+                jump_direction: JumpDirection::FixedMode,
+            };
+            Ok(Decohering::new(
+                Elastic::new(el),
+                p,
+                PrescribedOnset {
+                    normal: Vector3::x(),
+                },
+            )?)
+        },
+        false,
+    )
+}
+
+#[test]
+fn prescribed_decohesion_spall_works() {
+    let cells = [2.5e-4, 1.25e-4, 6.25e-5];
+    let g = 1e3;
+    let r = run(&cells, 40.0, g).unwrap();
+    assert_eq!(r.effects, vec!["decohesion"]);
+    for l in &r.levels {
+        let separated: Vec<f64> = (0..l.profile.position.len())
+            .filter(|&i| l.profile.failed[i])
+            .map(|i| l.profile.position[i])
+            .collect();
+        let spall = l.signal.spall_strength.expect("a pullback signal");
+        println!(
+            "h = {:e}: spall {:.1} MPa, final u_fs {:.2}, D_dec {:.1} J/m² ({:.2} G_I), separated {} near {:?}, energy error {:.3e}",
+            l.cell_size,
+            spall / 1e6,
+            l.signal.final_velocity,
+            l.ledger.decohesion,
+            l.ledger.decohesion / g,
+            separated.len(),
+            separated.first(),
+            l.max_energy_error
+        );
+        assert!(l.free_surface.iter().all(|(_, u)| u.is_finite()));
+        assert!(!separated.is_empty(), "the target must spall");
+        for x in &separated {
+            // Spall plane at h_t − h_f = 5 mm (E.3), within the smeared pulse front.
+            assert!((x - 0.005).abs() < 0.5e-3, "separated particle at {x}");
+        }
+        assert!(l.ledger.decohesion >= separated.len() as f64 * g * (1.0 - 1e-6));
+        assert!(l.max_energy_error < 0.01, "{}", l.max_energy_error);
+    }
+    // The acoustic estimate overestimates τ_n0 by a few per cent (it ignores the pulse
+    // attenuation between the spall plane and the free surface, E.4).
+    let s: Vec<f64> = r.levels.iter().map(|l| l.signal.spall_strength.unwrap()).collect();
+    assert!(s.iter().all(|x| (x - TAU).abs() < 0.07 * TAU), "{s:?}");
+    assert!((s[cells.len() - 1] - TAU).abs() < 0.05 * TAU, "{s:?}");
+}
+
+#[test]
+fn snap_back_is_refused() {
+    // G_I = 10 J/m²: limit 2 M G_I/τ_n0² = 13 µm < L_e = 83 µm.
+    let e = run(&[2.5e-4], 40.0, 10.0).unwrap_err();
+    println!("{e}");
+    match e {
+        MpmError::Material {
+            error: MaterialError::SnapBack { limit_value, value, .. },
+            ..
+        } => {
+            assert!((value - 2.5e-4 / 3.0).abs() < 1e-12);
+            let m = IsotropicElasticity::new(207e9, 0.3).unwrap().p_wave();
+            assert!((limit_value - 2.0 * m * 10.0 / (TAU * TAU)).abs() < 1e-3 * limit_value);
+        }
+        other => panic!("expected a snap-back error, got {other:?}"),
+    }
+}
