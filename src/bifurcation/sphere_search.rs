@@ -18,6 +18,7 @@ use super::{is_finite, Localization};
 use crate::elasticity::IsotropicElasticity;
 use crate::tensor::Mandel4;
 use nalgebra::{Matrix3, Vector2, Vector3};
+use std::sync::OnceLock;
 
 /// Number of Fibonacci points on the hemisphere in the coarse sampling (spacing ≈ 11°).
 pub const FIBONACCI_POINTS: usize = 200;
@@ -29,7 +30,7 @@ pub const CANDIDATE_SEPARATION_DEG: f64 = 20.0;
 const MAX_ITERATIONS: usize = 40;
 /// Newton stops once an accepted step is shorter than this (radians); the error in the
 /// minimum value is then of order the curvature times its square.
-const STEP_TOLERANCE: f64 = 1e-9;
+const STEP_TOLERANCE: f64 = 1e-7;
 /// Curvatures below this (relative to the largest sextic coefficient) are treated as flat.
 const CURVATURE_FLOOR: f64 = 1e-8;
 /// Sample values within this fraction of the sample range count as ties (broken by index),
@@ -42,18 +43,38 @@ const TIE_FRACTION: f64 = 1e-9;
 /// z_i = (i + ½)/n,   φ_i = i · π(3 − √5),   n_i = (√(1−z_i²) cos φ_i, √(1−z_i²) sin φ_i, z_i)
 /// ```
 pub fn fibonacci_hemisphere(n: usize) -> impl Iterator<Item = Vector3<f64>> {
-    let golden = std::f64::consts::PI * (3.0 - 5.0_f64.sqrt());
-    let (cg, sg) = (golden.cos(), golden.sin());
+    let (cg, sg) = golden_rotation();
     let count = n.max(1) as f64;
     (0..n).scan((1.0_f64, 0.0_f64), move |(c, s), i| {
         let z = (i as f64 + 0.5) / count;
         let r = (1.0 - z * z).sqrt();
         let point = Vector3::new(r * *c, r * *s, z);
-        // Rotation recurrence instead of cos/sin per point; drift over a few hundred steps is ~1e-14.
-        let (c_next, s_next) = (*c * cg - *s * sg, *s * cg + *c * sg);
-        *c = c_next;
-        *s = s_next;
+        (*c, *s) = (*c * cg - *s * sg, *s * cg + *c * sg);
         Some(point)
+    })
+}
+
+/// `(cos, sin)` of the golden angle `π(3 − √5)`; the azimuths follow by rotation (a
+/// recurrence instead of cos/sin per point; the drift over a few hundred steps is ~1e-14).
+fn golden_rotation() -> (f64, f64) {
+    let golden = std::f64::consts::PI * (3.0 - 5.0_f64.sqrt());
+    (golden.cos(), golden.sin())
+}
+
+/// The coarse sampling points, computed once: an immutable, deterministic table (like a
+/// quadrature rule), shared read-only by all threads. Generating them per call (a square root
+/// per point) costs about as much as evaluating the determinants.
+fn sample_points() -> &'static [Vector3<f64>; FIBONACCI_POINTS] {
+    static POINTS: OnceLock<[Vector3<f64>; FIBONACCI_POINTS]> = OnceLock::new();
+    POINTS.get_or_init(|| {
+        let mut points = [Vector3::zeros(); FIBONACCI_POINTS];
+        for (slot, n) in points
+            .iter_mut()
+            .zip(fibonacci_hemisphere(FIBONACCI_POINTS))
+        {
+            *slot = n;
+        }
+        points
     })
 }
 
@@ -84,12 +105,23 @@ fn newton_step(
         t1.dot(&(h * t2)),
         t2.dot(&(h * t2)) - 6.0 * v,
     );
-    // Eigen-decomposition of the symmetric 2×2 [[a, b], [b, c]].
+    // Eigen-decomposition of the symmetric 2×2 [[a, b], [b, c]] (no trigonometry).
     let mean = 0.5 * (a + c);
-    let spread = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let angle = 0.5 * (2.0 * b).atan2(a - c);
-    let upper = Vector2::new(angle.cos(), angle.sin());
-    let lower = Vector2::new(-angle.sin(), angle.cos());
+    let half = 0.5 * (a - c);
+    let spread = half.hypot(b);
+    // Eigenvector of the larger eigenvalue: (half + spread, b) or (b, spread − half), whichever
+    // is better conditioned.
+    let upper = if half >= 0.0 {
+        Vector2::new(half + spread, b)
+    } else {
+        Vector2::new(b, spread - half)
+    };
+    let upper = if upper.norm() > 0.0 {
+        upper.normalize()
+    } else {
+        Vector2::x()
+    };
+    let lower = Vector2::new(-upper.y, upper.x);
     let mut s = Vector2::zeros();
     for (lambda, dir) in [(mean - spread, lower), (mean + spread, upper)] {
         // Saddle-free Newton: divide by |λ|, so negative curvature still gives descent, but a
@@ -153,8 +185,8 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
         return Localization::at_normal(tangent, elasticity, &Vector3::x(), 1);
     }
     let mut samples = [(0.0_f64, Vector3::zeros()); FIBONACCI_POINTS];
-    for (slot, n) in samples.iter_mut().zip(fibonacci_hemisphere(FIBONACCI_POINTS)) {
-        *slot = (form.value(&n), n);
+    for (slot, n) in samples.iter_mut().zip(sample_points().iter()) {
+        *slot = (form.value(n), *n);
     }
     let mut evaluations = FIBONACCI_POINTS;
     let (low, high) = samples
@@ -166,26 +198,26 @@ pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localizati
     let separation = CANDIDATE_SEPARATION_DEG.to_radians().cos();
 
     let mut starts: [Option<Vector3<f64>>; CANDIDATES] = [None; CANDIDATES];
-    for k in 0..CANDIDATES {
-        let free = |n: &Vector3<f64>| {
-            starts[..k]
-                .iter()
-                .flatten()
-                .all(|c| c.dot(n).abs() < separation)
-        };
+    let mut blocked = [false; FIBONACCI_POINTS];
+    for start in starts.iter_mut() {
         let best = samples
             .iter()
-            .filter(|(_, n)| free(n))
-            .map(|(v, _)| *v)
-            .fold(f64::INFINITY, f64::min);
+            .zip(blocked.iter())
+            .filter(|(_, &b)| !b)
+            .fold(f64::INFINITY, |m, ((v, _), _)| m.min(*v));
         if !best.is_finite() {
             break;
         }
-        // First (lowest index) sample within the tie band of the best free value.
-        starts[k] = samples
-            .iter()
-            .find(|(v, n)| *v <= best + tie && free(n))
-            .map(|(_, n)| *n);
+        // First (lowest index) free sample within the tie band of the best free value.
+        let Some(k) = (0..FIBONACCI_POINTS).find(|&i| !blocked[i] && samples[i].0 <= best + tie)
+        else {
+            break;
+        };
+        let chosen = samples[k].1;
+        *start = Some(chosen);
+        for (b, (_, n)) in blocked.iter_mut().zip(samples.iter()) {
+            *b |= chosen.dot(n).abs() >= separation;
+        }
     }
 
     let mut best: Option<(Vector3<f64>, f64)> = None;
@@ -213,7 +245,8 @@ pub fn evaluate_normal(
     normal: &Vector3<f64>,
 ) -> Localization {
     let length = normal.norm();
-    if !(length.is_finite() && length > 0.0) || !is_finite(tangent) {
+    let valid_normal = length.is_finite() && length > 0.0;
+    if !valid_normal || !is_finite(tangent) {
         return Localization::undefined(0);
     }
     Localization::at_normal(tangent, elasticity, &(normal / length), 1)
@@ -255,9 +288,17 @@ mod tests {
         let mut d = el.stiffness();
         d[(1, 1)] -= delta;
         let loc = search(&d, &el);
-        assert_relative_eq!(loc.det_ratio, 1.0 - delta * m / (4.0 * g * (lame + g)), epsilon = 1e-13);
+        assert_relative_eq!(
+            loc.det_ratio,
+            1.0 - delta * m / (4.0 * g * (lame + g)),
+            epsilon = 1e-13
+        );
         assert_relative_eq!(loc.normal.y.powi(2), m / (2.0 * (lame + g)), epsilon = 1e-9);
-        assert_relative_eq!(loc.det_ratio, det_ratio(&d, &el, &loc.normal), epsilon = 1e-15);
+        assert_relative_eq!(
+            loc.det_ratio,
+            det_ratio(&d, &el, &loc.normal),
+            epsilon = 1e-15
+        );
         let a = crate::bifurcation::acoustic_tensor(&d, &loc.normal);
         let smallest = a.singular_values().min();
         assert_relative_eq!((a * loc.mode).norm(), smallest, max_relative = 1e-10);
@@ -275,7 +316,9 @@ mod tests {
         let zero = search(&Mandel4::zeros(), &el);
         assert_eq!(zero.det_ratio, 0.0);
         assert!(zero.normal.iter().all(|v| v.is_finite()));
-        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros()).det_ratio.is_nan());
+        assert!(evaluate_normal(&el.stiffness(), &el, &Vector3::zeros())
+            .det_ratio
+            .is_nan());
         assert!(evaluate_normal(&d, &el, &Vector3::x()).det_ratio.is_nan());
     }
 }

@@ -18,11 +18,13 @@ pub mod return_map;
 pub mod softening;
 pub mod traction;
 
-pub use behaviour::{Decohering, DecoheringState, OnsetCheck, OnsetCriterion, PrescribedOnset};
+pub use behaviour::{
+    BifurcationOnset, Decohering, DecoheringState, OnsetCheck, OnsetCriterion, PrescribedOnset,
+};
 pub use crack::{crack_update, Crack, CrackRegime, CrackUpdate};
 pub use parameters::{
     snap_back_check, snap_back_check_associated, DecohesionParameters, JumpDirection,
 };
 pub use return_map::{associated_return, fixed_mode_return, CohesiveLaw, JumpSolution};
-pub use softening::LinearSoftening;
+pub use softening::{CohesiveResponse, LinearSoftening, NeedlemanCubic};
 pub use traction::{decompose, effective_traction, effective_traction_gradient, Traction};
