@@ -99,7 +99,11 @@ fn prescribed_decohesion_spall_works() {
     }
     // The acoustic estimate overestimates τ_n0 by a few per cent (it ignores the pulse
     // attenuation between the spall plane and the free surface, E.4).
-    let s: Vec<f64> = r.levels.iter().map(|l| l.signal.spall_strength.unwrap()).collect();
+    let s: Vec<f64> = r
+        .levels
+        .iter()
+        .map(|l| l.signal.spall_strength.unwrap())
+        .collect();
     assert!(s.iter().all(|x| (x - TAU).abs() < 0.07 * TAU), "{s:?}");
     assert!((s[cells.len() - 1] - TAU).abs() < 0.05 * TAU, "{s:?}");
 }
@@ -111,7 +115,9 @@ fn snap_back_is_refused() {
     println!("{e}");
     match e {
         MpmError::Material {
-            error: MaterialError::SnapBack { limit_value, value, .. },
+            error: MaterialError::SnapBack {
+                limit_value, value, ..
+            },
             ..
         } => {
             assert!((value - 2.5e-4 / 3.0).abs() < 1e-12);

@@ -56,7 +56,11 @@ fn study(cells: &[f64]) -> Vec<LevelResult> {
 fn crossing(rec: &[(f64, f64)], level: f64, after: f64, up: bool) -> f64 {
     for w in rec.windows(2) {
         let ((t0, u0), (t1, u1)) = (w[0], w[1]);
-        let crossed = if up { u0 < level && u1 >= level } else { u0 > level && u1 <= level };
+        let crossed = if up {
+            u0 < level && u1 >= level
+        } else {
+            u0 > level && u1 <= level
+        };
         if t0 >= after && crossed {
             return t0 + (level - u0) / (u1 - u0) * (t1 - t0);
         }
@@ -119,7 +123,10 @@ fn elastic_impact_matches_exact_solution() {
     let p_l1 = order(&cells, &l1);
     println!("L1 order {p_l1:.3}");
     for k in 1..cells.len() {
-        assert!(l1[k] < l1[k - 1], "L1 error must fall under refinement: {l1:?}");
+        assert!(
+            l1[k] < l1[k - 1],
+            "L1 error must fall under refinement: {l1:?}"
+        );
     }
     assert!(p_l1 > 0.5, "L1 order {p_l1}");
     let fine = cells.len() - 1;
@@ -208,16 +215,25 @@ fn fast_flyer_is_handled() {
     // so no particle moves more than cfl·h per step and the run stays finite.
     let c = wave_speed();
     let s = scene(&[5e-4], 0.6 * c, "gimp", 0.5);
-    let l = run_study(&s, RHO, |_| Ok(steel()), false).unwrap().levels.remove(0);
+    let l = run_study(&s, RHO, |_| Ok(steel()), false)
+        .unwrap()
+        .levels
+        .remove(0);
     println!("fast flyer: max cell fraction {:.3}", l.max_cell_fraction);
     assert!(l.max_cell_fraction <= 0.5 + 1e-12);
     assert!(l.free_surface.iter().all(|(_, u)| u.is_finite()));
     // At or beyond c_L the small-strain kernels are meaningless: a clear error.
     let e = Simulation::new(&steel(), RHO, &s, 1.01 * c, 5e-4).unwrap_err();
-    assert!(matches!(&e, MpmError::Scene(p) if p.name == "impact_velocity"), "{e}");
+    assert!(
+        matches!(&e, MpmError::Scene(p) if p.name == "impact_velocity"),
+        "{e}"
+    );
 }
 
 #[test]
 fn shape_function_key_is_read() {
-    assert_eq!(scene(&[1e-3], V, "linear", 0.5).shape_function, ShapeFunction::Linear);
+    assert_eq!(
+        scene(&[1e-3], V, "linear", 0.5).shape_function,
+        ShapeFunction::Linear
+    );
 }

@@ -110,7 +110,11 @@ mod tests {
         assert_relative_eq!(s.time_of_pullback.unwrap(), 2.5);
         assert_relative_eq!(s.spall_strength.unwrap(), 0.5 * 7850.0 * 5958.0 * 200.0);
         // The last 5 % of [0, 4] is [3.8, 4]: samples 3.8, 3.9 (on the 420 → 400 ramp) and 4.0.
-        assert_relative_eq!(s.final_velocity, (404.0 + 402.0 + 400.0) / 3.0, max_relative = 1e-12);
+        assert_relative_eq!(
+            s.final_velocity,
+            (404.0 + 402.0 + 400.0) / 3.0,
+            max_relative = 1e-12
+        );
         // A square pulse that returns to rest has no pullback.
         let square: Vec<(f64, f64)> = (0..100)
             .map(|i| (i as f64, if (30..60).contains(&i) { 500.0 } else { 0.0 }))

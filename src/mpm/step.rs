@@ -58,6 +58,8 @@ pub struct Simulation<'a, B: Behaviour> {
     pub steps: usize,
     /// Largest particle displacement in one step, as a fraction of the cell size.
     pub max_cell_fraction: f64,
+    /// Constitutive updates that needed substepping (see [`update_with_substeps`]).
+    pub substepped_updates: usize,
     initial_kinetic: f64,
     plastic: f64,
     decohesion: f64,
@@ -145,6 +147,7 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             time: 0.0,
             steps: 0,
             max_cell_fraction: 0.0,
+            substepped_updates: 0,
             initial_kinetic,
             plastic: 0.0,
             decohesion: 0.0,
@@ -259,7 +262,9 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
                 .shape
                 .stencil(
                     self.particles.position[p],
-                    self.particles.half_length(p),
+                    // A strongly stretched (spalled) particle would outgrow the GIMP
+                    // support; l_p ≤ h/2 keeps the stencil at ≤ 3 nodes.
+                    self.particles.half_length(p).min(0.5 * h),
                     self.grid.origin,
                     h,
                     self.grid.nodes,
@@ -367,10 +372,11 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             let d_stretch = stretch * grad_v * dt;
             let mut de = Mandel::zeros();
             de[0] = d_stretch;
-            let up = self
-                .behaviour
-                .update(&self.particles.state[p], &de, TangentRequest::NONE)
+            let (up, pieces) = update_with_substeps(self.behaviour, &self.particles.state[p], &de)
                 .map_err(|e| self.material_error(p, e))?;
+            if pieces > 1 {
+                self.substepped_updates += 1;
+            }
             let new_stretch = stretch + d_stretch;
             if !(new_stretch > 0.0 && new_stretch.is_finite()) {
                 return Err(MpmError::Inverted {
@@ -398,6 +404,80 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
         self.time += dt;
         self.steps += 1;
         Ok(())
+    }
+}
+
+/// Deepest halving of a strain increment in [`update_with_substeps`] (2⁶ = 64 pieces).
+pub const MAX_SUBSTEP_DEPTH: u32 = 6;
+
+/// Integrates `Δε` with the behaviour, splitting it into 2, 4, … 64 equal substeps when the
+/// kernel's local Newton solve does not converge or an update violates the second law
+/// (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map); returns the update and
+/// the pieces used.
+///
+/// ```text
+/// Δε = Σ_k Δε/2^d  (d = 0 … 6),   plastic and decohesion dissipation summed over the pieces
+/// ```
+/// Why: behind the impact shock the strain increment of one explicit step can be several
+/// 10⁻³ on a point whose voids have just closed (f ~ 1e-7), where a return map may stall;
+/// halving the increment is the standard remedy (MFront's substepping) and does not change
+/// the converged answer. Any other kernel error, or no convergence at 64 pieces, is returned.
+pub fn update_with_substeps<B: Behaviour>(
+    behaviour: &B,
+    state: &B::State,
+    strain_increment: &Mandel,
+) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
+    // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
+    let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
+    let mut depth = 0;
+    loop {
+        let pieces = 1usize << depth;
+        let de = strain_increment / pieces as f64;
+        let mut current = state.clone();
+        let (mut plastic, mut decohesion) = (0.0, 0.0);
+        let mut failure = None;
+        for _ in 0..pieces {
+            match behaviour.update(&current, &de, TangentRequest::NONE) {
+                Ok(u) if u.plastic_dissipation < -dissipation_tolerance => {
+                    failure = Some(crate::error::MaterialError::NotConverged {
+                        solver: "mpm acceptance of the update (negative plastic dissipation)",
+                        iterations: pieces,
+                        residual: u.plastic_dissipation,
+                    });
+                    break;
+                }
+                Ok(u) => {
+                    plastic += u.plastic_dissipation;
+                    decohesion += u.decohesion_dissipation;
+                    current = u.state;
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
+        }
+        match failure {
+            None => {
+                return Ok((
+                    crate::material::Update {
+                        state: current,
+                        consistent_tangent: None,
+                        continuum_tangent: None,
+                        plastic_dissipation: plastic,
+                        decohesion_dissipation: decohesion,
+                    },
+                    pieces,
+                ))
+            }
+            Some(e @ crate::error::MaterialError::NotConverged { .. })
+                if depth < MAX_SUBSTEP_DEPTH =>
+            {
+                let _ = e;
+                depth += 1;
+            }
+            Some(e) => return Err(e),
+        }
     }
 }
 
