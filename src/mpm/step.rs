@@ -503,6 +503,107 @@ mod tests {
         .unwrap()
     }
 
+    /// Elastic in σ11 only, refusing increments larger than `limit` (as a stalled Newton
+    /// solve would), optionally reporting a negative dissipation.
+    #[derive(Debug, Clone)]
+    struct Picky {
+        elastic: Elastic,
+        limit: f64,
+        dissipation: f64,
+    }
+
+    impl Behaviour for Picky {
+        type State = Mandel;
+        fn elasticity(&self) -> &IsotropicElasticity {
+            &self.elastic.elasticity
+        }
+        fn stress_scale(&self) -> f64 {
+            1e8
+        }
+        fn initial_state(&self) -> Mandel {
+            Mandel::zeros()
+        }
+        fn update(
+            &self,
+            state: &Mandel,
+            de: &Mandel,
+            request: TangentRequest,
+        ) -> Result<crate::material::Update<Mandel>, crate::error::MaterialError> {
+            if de.norm() > self.limit {
+                return Err(crate::error::MaterialError::NotConverged {
+                    solver: "picky",
+                    iterations: 1,
+                    residual: 1.0,
+                });
+            }
+            let mut u = self.elastic.update(state, de, request)?;
+            u.plastic_dissipation = self.dissipation * de.norm();
+            Ok(u)
+        }
+        fn stress(&self, state: &Mandel) -> Mandel {
+            *state
+        }
+    }
+
+    #[test]
+    fn update_with_substeps_works() {
+        let elastic = Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap());
+        let b = Picky {
+            elastic,
+            limit: 1e-3,
+            dissipation: 1e6,
+        };
+        let mut de = Mandel::zeros();
+        de[0] = 3.5e-3;
+        let (u, pieces) = update_with_substeps(&b, &Mandel::zeros(), &de).unwrap();
+        assert_eq!(pieces, 4);
+        assert_relative_eq!(
+            u.state[0],
+            elastic.elasticity.p_wave() * 3.5e-3,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(u.plastic_dissipation, 1e6 * 3.5e-3, max_relative = 1e-12);
+        let (_, one) = update_with_substeps(&elastic, &Mandel::zeros(), &de).unwrap();
+        assert_eq!(one, 1);
+    }
+
+    #[test]
+    fn update_with_substeps_handles_errors() {
+        let elastic = Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap());
+        let mut de = Mandel::zeros();
+        de[0] = 1e-2;
+        // Still too large after 64 pieces: the kernel's error is returned.
+        let b = Picky {
+            elastic,
+            limit: 1e-5,
+            dissipation: 0.0,
+        };
+        assert!(matches!(
+            update_with_substeps(&b, &Mandel::zeros(), &de),
+            Err(crate::error::MaterialError::NotConverged {
+                solver: "picky",
+                ..
+            })
+        ));
+        // A negative dissipation (second-law violation) is never accepted.
+        let b = Picky {
+            elastic,
+            limit: 1.0,
+            dissipation: -1e6,
+        };
+        let e = update_with_substeps(&b, &Mandel::zeros(), &de).unwrap_err();
+        assert!(
+            e.to_string().contains("negative plastic dissipation"),
+            "{e}"
+        );
+        // Non-convergence is the only error that triggers substepping.
+        de[0] = f64::NAN;
+        assert!(matches!(
+            update_with_substeps(&elastic, &Mandel::zeros(), &de),
+            Err(crate::error::MaterialError::NonFinite(_))
+        ));
+    }
+
     #[test]
     fn step_works() {
         // Total momentum is conserved to round-off by every transfer and by the contact.
