@@ -92,3 +92,72 @@ fn gurson_impact_below_spall_works() {
     let errors: Vec<f64> = r.levels.iter().map(|l| l.max_energy_error).collect();
     assert!(errors[2] < errors[0] && errors[2] < 0.01, "{errors:?}");
 }
+
+#[test]
+fn gurson_mesh_study_does_not_converge() {
+    // The seed's study (its Figure 1) at v = 500 m/s with a 5 mm flyer (theory E.5): pure
+    // GTN softening localizes in a few particles, so the porosity peak, the spall strength
+    // and the dissipation keep changing with the cell size.
+    let s: Scene = toml::from_str(
+        r#"
+        flyer_thickness = 0.005
+        target_thickness = 0.01
+        impact_velocity = 500
+        end_time = 5e-6
+        particles_per_cell = 3
+        cell_sizes = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5]
+        cfl = 0.5
+        viscosity_linear = 0.2
+        "#,
+    )
+    .unwrap();
+    let r = run_study(&s, RHO, |_| Ok(gurson()), false).unwrap();
+    let mut f_max = Vec::new();
+    for l in &r.levels {
+        assert!(l
+            .free_surface
+            .iter()
+            .all(|(t, u)| t.is_finite() && u.is_finite()));
+        let f = &l.profile.porosity;
+        assert!(
+            f.iter().all(|f| (0.0..1.0).contains(f)),
+            "porosity out of [0, 1)"
+        );
+        let fm = f.iter().cloned().fold(0.0, f64::max);
+        f_max.push(fm);
+        println!(
+            "h = {:e}: final u_fs {:.1} m/s, pullback {:?}, spall {:?} MPa, D_pl {:.4e} J/m², D_visc {:.4e}, f_max {:.3}, energy error {:.3e}, wall {:.3} s",
+            l.cell_size,
+            l.signal.final_velocity,
+            l.signal.pullback_velocity,
+            l.signal.spall_strength.map(|x| x / 1e6),
+            l.ledger.plastic,
+            l.ledger.viscous,
+            fm,
+            l.max_energy_error,
+            l.wall_seconds
+        );
+    }
+    let n = r.levels.len();
+    let spall: Vec<f64> = r.levels[n - 3..]
+        .iter()
+        .map(|l| l.signal.spall_strength.expect("the fine levels spall"))
+        .collect();
+    let d_pl: Vec<f64> = r.levels.iter().map(|l| l.ledger.plastic).collect();
+    // Localization: the damage peak sharpens with every refinement of the fine levels.
+    assert!(
+        f_max[n - 1] > 0.9 && f_max[n - 3] < f_max[n - 1],
+        "{f_max:?}"
+    );
+    // Non-convergence: the apparent spall strength keeps falling with the cell size and the
+    // dissipation per area keeps shrinking, by more than 5 % between the two finest levels.
+    assert!(spall[0] > spall[1] && spall[1] > spall[2], "{spall:?}");
+    assert!(
+        d_pl[n - 3] > d_pl[n - 2] && d_pl[n - 2] > d_pl[n - 1],
+        "{d_pl:?}"
+    );
+    assert!((d_pl[n - 2] - d_pl[n - 1]) / d_pl[n - 1] > 0.05, "{d_pl:?}");
+    // The fine levels show the flying scab of E.5 (about 450 m/s).
+    let scab = r.levels[n - 1].signal.final_velocity;
+    assert!((scab - 450.0).abs() < 50.0, "{scab}");
+}

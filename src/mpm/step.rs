@@ -179,20 +179,27 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
     /// wave covers reference length at `c_L`, stretched by F11); `|v_p|` adds the
     /// advection, so no particle moves more than `cfl h` per step however fast the flyer.
     /// `c_L` is the elastic speed, an upper bound of the plastic and damaged wave speeds of
-    /// GTN and decohesion (their uniaxial-strain tangents never exceed M). The viscosity
+    /// GTN and decohesion (their uniaxial-strain tangents never exceed M). Failed particles
+    /// (no stress) carry no wave and are left out; a particle moving faster than every
+    /// wave still bounds Δt through the `c_L` floor of the maximum. The viscosity
     /// terms are the usual diffusive bound of an explicit viscous stress (Wilkins 1980).
     pub fn stable_time_step(&self) -> f64 {
         let p = &self.particles;
         let (c1, c2) = (self.scene.viscosity_linear, self.scene.viscosity_quadratic);
         let h = self.grid.cell_size;
         let fastest = (0..p.len())
+            .filter(|&i| !self.behaviour.failed(&p.state[i]))
             .map(|i| {
                 self.wave_speed * (p.stretch[i] + 2.0 * c1)
                     + p.velocity[i].abs()
                     + 2.0 * c2 * h * p.strain_rate[i].abs()
             })
             .fold(self.wave_speed, f64::max);
-        self.cfl * self.grid.cell_size / fastest
+        let fastest_failed = (0..p.len())
+            .filter(|&i| self.behaviour.failed(&p.state[i]))
+            .map(|i| p.velocity[i].abs())
+            .fold(0.0, f64::max);
+        self.cfl * self.grid.cell_size / fastest.max(fastest_failed)
     }
 
     /// Axial stress σ11 of particle `p`.
