@@ -1,0 +1,53 @@
+//! Goal: the bundled MPM cases (`cases/mpm/*.toml`) carry a `[scene]` table that the MPM
+//! accepts (interface.md "MPM runs": fixed keys, unknown keys rejected), with the seed's
+//! conditions (issue 6: 1.0 cm target, 3 particles per cell, cell sizes 0.1 … 0.00625 cm,
+//! 0–5 µs), and the decohesion case has a sixth, finer level.
+
+use voidlab::mpm::Scene;
+
+fn scene(name: &str) -> Scene {
+    let path = format!("{}/cases/mpm/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let value: toml::Table = toml::from_str(&text).unwrap();
+    assert_eq!(value["kind"].as_str(), Some("mpm"));
+    let s: Scene = value["scene"].clone().try_into().unwrap();
+    s.validate().unwrap();
+    s
+}
+
+#[test]
+fn bundled_cases_work() {
+    let seed = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let g = scene("flyer_plate_gurson.toml");
+    assert_eq!(g.cell_sizes, seed);
+    assert_eq!(
+        (g.target_thickness, g.particles_per_cell, g.end_time),
+        (0.01, 3, 5e-6)
+    );
+    let d = scene("flyer_plate_decohesion.toml");
+    assert_eq!(d.cell_sizes.len(), 6);
+    assert!(d.cell_sizes[5] < seed[4]);
+    let v = scene("flyer_plate_velocity_sweep.toml");
+    assert!(v.velocities().len() > 3);
+}
+
+#[test]
+fn bundled_cases_handle_errors() {
+    // An unknown key in [scene] is rejected and named.
+    let text = std::fs::read_to_string(format!(
+        "{}/cases/mpm/flyer_plate_gurson.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut value: toml::Table = toml::from_str(&text).unwrap();
+    value["scene"]
+        .as_table_mut()
+        .unwrap()
+        .insert("flyer_speed".into(), toml::Value::Float(1.0));
+    let e = value["scene"]
+        .clone()
+        .try_into::<Scene>()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("flyer_speed"), "{e}");
+}
