@@ -9,6 +9,7 @@
 //! - D.3: every fully separated crack has dissipated exactly G_I per unit area, so
 //!   D_dec ≥ (separated particles) × G_I;
 //! - D.4: an L_e above the snap-back limit 2 M G_I/τ_n0² is refused with a clear error.
+//!
 //! Also: mesh convergence of the dissipation, energy balance, no NaN.
 
 use nalgebra::Vector3;

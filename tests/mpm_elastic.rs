@@ -6,6 +6,7 @@
 //! - arrival at the free surface at h_t/c_L, free-surface velocity v (doubling);
 //! - a square pulse of duration 2 h_f/c_L, then rest until 3 h_t/c_L;
 //! - separation of the flyer, which is left at rest (no tension across the contact).
+//!
 //! The error must fall under refinement with a measured order. Also: momentum and energy
 //! conservation, GIMP vs linear cell-crossing noise, a too-large CFL, a fast flyer.
 

@@ -7,6 +7,7 @@
 //! - E.5: the compressive pulse compacts the voids (f < f0 behind it, never below 0);
 //! - without localization the plastic dissipation per area converges under refinement
 //!   (successive differences shrink), and the energy balance closes as O(h).
+//!
 //! Also: no NaN, porosity in [0, 1).
 
 use voidlab::elasticity::IsotropicElasticity;
