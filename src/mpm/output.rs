@@ -39,7 +39,8 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
 /// dissipated_decohesion_per_area, energy_error
 /// ```
 /// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
-/// `dissipated_viscous_per_area`, `max_energy_error` and `interface_gap`.
+/// `dissipated_viscous_per_area`, `max_energy_error`, `interface_gap` and
+/// `substepped_updates`.
 /// Absent values (no pullback) are `null`.
 pub fn levels_json(result: &StudyResult) -> Value {
     Value::Array(
@@ -65,6 +66,7 @@ pub fn levels_json(result: &StudyResult) -> Value {
                     "dissipated_viscous_per_area": json_number(l.ledger.viscous),
                     "max_energy_error": json_number(l.max_energy_error),
                     "interface_gap": json_number(l.interface_gap),
+                    "substepped_updates": l.substepped_updates,
                 })
             })
             .collect(),

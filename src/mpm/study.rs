@@ -62,6 +62,8 @@ pub struct LevelResult {
     pub max_energy_error: f64,
     /// Largest particle displacement per step over the cell size.
     pub max_cell_fraction: f64,
+    /// Constitutive updates that needed substepping.
+    pub substepped_updates: usize,
     /// Final momentum per area of the flyer and the target (kg/(m s)).
     pub body_momentum: [f64; 2],
     /// Final gap between flyer and target (m); positive once they have separated.
@@ -138,6 +140,7 @@ pub fn run_level<B: Behaviour>(
         ledger,
         max_energy_error: max_error,
         max_cell_fraction: sim.max_cell_fraction,
+        substepped_updates: sim.substepped_updates,
         body_momentum: [sim.body_momentum(FLYER), sim.body_momentum(TARGET)],
         interface_gap: sim.interface_gap(),
         profile,
