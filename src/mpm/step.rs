@@ -36,6 +36,9 @@ use super::MpmError;
 use crate::material::{Behaviour, TangentRequest};
 use crate::tensor::Mandel;
 
+/// Largest grid accepted (nodes); a larger one means an end time far beyond the impact.
+pub const MAX_NODES: usize = 10_000_000;
+
 /// A running flyer-plate simulation at one cell size.
 #[derive(Debug)]
 pub struct Simulation<'a, B: Behaviour> {
@@ -105,6 +108,16 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             scene.target_thickness + margin,
             cell_size,
         );
+        if grid.nodes > MAX_NODES {
+            // The grid spans the motion until end_time; refuse before allocating it.
+            return Err(MpmError::Scene(crate::error::ParameterError::new(
+                "end_time",
+                scene.end_time,
+                format!(
+                    "a duration for which the grid (margin 1.5 v t_end + 4 h) keeps at most {MAX_NODES} nodes"
+                ),
+            )));
+        }
         let mut particles = Particles::new();
         let state = behaviour.initial_state();
         let ppc = scene.particles_per_cell;
@@ -635,6 +648,12 @@ mod tests {
         let c = m.elasticity.longitudinal_wave_speed(7850.0);
         match Simulation::new(&m, 7850.0, &s, 1.2 * c, 5e-4) {
             Err(MpmError::Scene(e)) => assert_eq!(e.name, "impact_velocity"),
+            other => panic!("expected a scene error, got {other:?}"),
+        }
+        let mut long = s.clone();
+        long.end_time = 1e3;
+        match Simulation::new(&m, 7850.0, &long, 100.0, 5e-4) {
+            Err(MpmError::Scene(e)) => assert_eq!(e.name, "end_time"),
             other => panic!("expected a scene error, got {other:?}"),
         }
         match Simulation::new(&m, -1.0, &s, 100.0, 5e-4) {
