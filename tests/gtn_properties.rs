@@ -155,7 +155,6 @@ proptest! {
         let params = parameter_set(which, f0, backward_euler);
         // f0 above f_c is allowed (coalescence from the start), but must stay below f_u
         prop_assume!(params.validate().is_ok());
-        prop_assume!(which & 10 != 10);
         let result = dispatch(params, Check { preload, step, params }).unwrap();
         prop_assert!(result.is_ok(), "{}", result.unwrap_err());
     }

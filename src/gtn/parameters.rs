@@ -35,7 +35,9 @@ pub struct Coalescence {
     pub failure_porosity: f64,
 }
 
-/// Chu–Needleman strain-controlled nucleation (theory A.4).
+/// Chu–Needleman strain-controlled nucleation (theory A.4), active in tensile steps only
+/// (trial mean stress σ_m,tr > 0, the documented option of theory A.4): voids nucleated under
+/// compression would be closed by the same step.
 ///
 /// ```text
 /// A(ε_M) = f_N/(s_N √(2π)) exp(−½ ((ε_M − ε_N)/s_N)²),   F(ε_M) = (f_N/2) erf((ε_M − ε_N)/(s_N √2))

@@ -77,6 +77,8 @@ pub(crate) struct Plastic {
     pub fs: f64,
     /// κ = df*/df at f_n+1.
     pub kappa: f64,
+    /// Whether nucleation acted in this step (tensile steps only).
+    pub nucleating: bool,
     /// `[[dΔε_v/dσ_m,tr, dΔε_v/dq_tr], [dΔε_q/dσ_m,tr, dΔε_q/dq_tr]]` (theory A.6), if requested.
     pub sensitivity: Option<[[f64; 2]; 2]>,
 }
@@ -170,7 +172,8 @@ fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64)
 #[inline]
 fn volumetric_of_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, f: f64) -> f64 {
     match update {
-        PorosityUpdate::Exponential => ((1.0 - fn_) / (1.0 - f + nucleated)).ln(),
+        // ln_1p keeps a small growth part accurate when f and ΔF nearly cancel
+        PorosityUpdate::Exponential => (-fn_).ln_1p() - (nucleated - f).ln_1p(),
         PorosityUpdate::BackwardEuler => (f - fn_ - nucleated) / (1.0 - f),
     }
 }
@@ -188,12 +191,15 @@ where
     C: CoalescenceLaw,
     N: NucleationLaw,
 {
-    if !N::ACTIVE && trial.f == 0.0 {
+    // Nucleation acts in tensile steps only (σ_m,tr > 0, theory A.4's documented option):
+    // voids nucleated under compression would be closed by the same step.
+    let nucleating = N::ACTIVE && trial.sm > 0.0;
+    if !nucleating && trial.f == 0.0 {
         // Without nucleation f ≡ 0 solves the growth ODE exactly; the implicit system also
         // admits a spurious f > 0 root for large steps, so take the von Mises branch directly.
         radial_return(model, trial)
-    } else if H::ACTIVE || N::ACTIVE {
-        solve_full(model, trial, want_sensitivity)
+    } else if H::ACTIVE || nucleating {
+        solve_full(model, trial, nucleating, want_sensitivity)
     } else {
         solve_reduced(model, trial, model.params.yield_stress, 0.0, want_sensitivity)
     }
@@ -276,6 +282,7 @@ where
         sy,
         fs: e.fs,
         kappa: e.kappa,
+        nucleating: false,
         sensitivity,
     }))
 }
@@ -287,6 +294,7 @@ struct ReducedEval {
     j: Matrix2<f64>,
     b: Matrix2<f64>,
     f: f64,
+    f_dev: f64,
     fs: f64,
     kappa: f64,
 }
@@ -312,6 +320,7 @@ struct Reduced<'a, C: CoalescenceLaw> {
     dev_cap: f64,
     dev_lo: f64,
     dev_hi: f64,
+    cap_porosity: f64,
 }
 
 impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
@@ -332,14 +341,23 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             dev_cap: volumetric_of_porosity(update, trial.f, nucleated, model.cap_porosity),
             dev_lo: (trial.sm / model.bulk).min(0.0),
             dev_hi: (trial.sm / model.bulk).max(0.0),
+            cap_porosity: model.cap_porosity,
         }
     }
 
     #[inline]
     fn eval(&self, dev: f64, deq: f64) -> ReducedEval {
+        self.eval_with(dev, deq, None)
+    }
+
+    /// `f_given` carries f directly when the iteration runs in ln f (no cancellation in
+    /// f = f_n − (1 − f_n) expm1(−Δε_v) when the voids nearly close).
+    #[inline]
+    fn eval_with(&self, dev: f64, deq: f64, f_given: Option<f64>) -> ReducedEval {
         let [q1, q2, q3] = self.q;
         let (k, g) = (self.k, self.g);
-        let (f, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+        let (f_explicit, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+        let f = f_given.unwrap_or(f_explicit);
         let (fs, kappa) = self.coalescence.effective(f.max(0.0));
         let sm = self.trial.sm - k * dev;
         let q = (self.trial.q - 3.0 * g * deq).max(0.0);
@@ -369,6 +387,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             ),
             b: Matrix2::new(b1[0], b1[1], y.d2[0], y.d2[1]),
             f,
+            f_dev: df,
             fs,
             kappa,
         }
@@ -382,33 +401,60 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         let mut ok = e.converged(TOLERANCE);
         while !ok && iterations < MAX_ITERATIONS {
             iterations += 1;
-            let Some(step) = e.j.lu().solve(&(-e.r)) else {
+            // with f > 0 iterate in (ln f, Δε_q): near closed voids R1, R2 are nearly linear
+            // in ln f, while Δε_v(f) suffers cancellation
+            let log_f = e.f > 0.0 && e.f_dev > 0.0;
+            let t = if log_f { e.f / e.f_dev } else { 1.0 };
+            let jt = Matrix2::new(e.j[(0, 0)] * t, e.j[(0, 1)], e.j[(1, 0)] * t, e.j[(1, 1)]);
+            let Some(step) = jt.lu().solve(&(-e.r)) else {
                 break;
             };
+            // rounding floor: a Newton correction below 1e-14 relative (1e-20 absolute strain)
+            // cannot improve the iterate any further
+            let floor0 = if log_f { 1e-14 } else { 1e-14 * dev.abs() + 1e-20 };
+            if step[0].abs() <= floor0
+                && step[1].abs() <= 1e-14 * deq.abs() + 1e-20
+                && e.converged(STALL_TOLERANCE)
+            {
+                ok = true;
+                break;
+            }
             let (f_old, r_old) = (e.f, e.r.norm());
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
-                let mut dn = dev + alpha * step[0];
                 let qn = if self.pinned {
                     0.0
                 } else {
                     (deq + alpha * step[1]).clamp(0.0, self.deq_max)
                 };
-                // f ≥ 0 approached geometrically; f* ≤ cap
-                let (f_new, _) = explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
-                if f_new < POROSITY_FLOOR_FRACTION * f_old {
-                    dn = volumetric_of_porosity(
-                        self.update,
-                        self.trial.f,
-                        self.nucleated,
-                        POROSITY_FLOOR_FRACTION * f_old,
-                    );
+                let mut f_carried = None;
+                let mut dn = if log_f {
+                    let f_new = (f_old.ln() + alpha * step[0]).exp().min(self.cap_porosity);
+                    f_carried = Some(f_new);
+                    volumetric_of_porosity(self.update, self.trial.f, self.nucleated, f_new)
+                } else {
+                    let mut dn = dev + alpha * step[0];
+                    // f ≥ 0 approached geometrically
+                    let (f_new, _) =
+                        explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
+                    if f_new < POROSITY_FLOOR_FRACTION * f_old {
+                        dn = volumetric_of_porosity(
+                            self.update,
+                            self.trial.f,
+                            self.nucleated,
+                            POROSITY_FLOOR_FRACTION * f_old,
+                        );
+                    }
+                    dn
+                };
+                // f* ≤ cap; normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
+                let clamped = dn.min(self.dev_cap).clamp(self.dev_lo, self.dev_hi);
+                if clamped != dn {
+                    dn = clamped;
+                    f_carried = None;
                 }
-                dn = dn.min(self.dev_cap);
-                // normality: Δε_v has the sign of σ_m,n+1, which has the sign of σ_m,tr
-                dn = dn.clamp(self.dev_lo, self.dev_hi);
-                let en = self.eval(dn, qn);
+                let en = self.eval_with(dn, qn, f_carried);
                 if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
                     dev = dn;
                     deq = qn;
@@ -545,6 +591,7 @@ const FAILED_FS_FRACTION: f64 = 1.0 - 1e-9;
 fn solve_full<H, C, N>(
     model: &Gtn<H, C, N>,
     trial: &Trial,
+    nucleating: bool,
     want_sensitivity: bool,
 ) -> Result<Return, MaterialError>
 where
@@ -570,6 +617,9 @@ where
 
     // nucleated fraction ΔF(ε_M) and dΔF/dε_M of the chosen update
     let nucleated = |em: f64| -> (f64, f64) {
+        if !nucleating {
+            return (0.0, 0.0);
+        }
         match update {
             PorosityUpdate::Exponential => (
                 model.nucleation.primitive(em) - f_nucl_n,
@@ -686,6 +736,16 @@ where
             let Some(step) = (e.j * t).lu().solve(&(-e.r)) else {
                 break;
             };
+            // rounding floor: a Newton correction below 1e-14 relative (1e-20 absolute strain)
+            // cannot improve the iterate any further
+            let negligible = (0..3).all(|c| {
+                let floor = if c == 0 && log_f { 1e-14 } else { 1e-20 };
+                step[c].abs() <= 1e-14 * y[c].abs() + floor
+            });
+            if negligible && converged(&e, STALL_TOLERANCE) {
+                ok = true;
+                break;
+            }
             let (r_old, f_old) = (e.r.norm(), e.f);
             let mut alpha = 1.0;
             let mut accepted = false;
@@ -752,14 +812,15 @@ where
     let mut outcome = newton(y0);
     if outcome.is_err() {
         // Fallback: secant iteration on ε_M around the robust reduced solve, then Newton.
-        if let Some(y1) = picard(model, trial, em_max) {
+        if let Some(y1) = picard(model, trial, nucleating, em_max) {
             outcome = newton(Vector3::new(y1[0], y1[1], y1[2]));
         }
     }
     let (y, e) = match outcome {
         Ok(v) => v,
         Err((y, e)) => {
-            if trial.sm < 0.0 && e.f <= 1e-3 * trial.f {
+            // compaction stalled with the voids (old or just nucleated) practically closed
+            if trial.sm < 0.0 && (e.f <= 1e-3 * trial.f || e.f < 1e-20) {
                 let dev = volumetric_of_porosity(update, trial.f, 0.0, 0.0);
                 match closed_full(model, trial, dev, want_sensitivity) {
                     Return::Failed { em } if em.is_nan() => {}
@@ -796,6 +857,7 @@ where
         sy: e.sy,
         fs: e.fs,
         kappa: e.kappa,
+        nucleating,
         sensitivity,
     }))
 }
@@ -864,6 +926,7 @@ fn closed_voids<C: CoalescenceLaw>(
         sy,
         fs,
         kappa,
+        nucleating: false,
         sensitivity: Some([[0.0, 0.0], [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }]]),
     }))
 }
@@ -938,6 +1001,7 @@ where
         sy,
         fs,
         kappa,
+        nucleating: false,
         sensitivity: want.then_some(sens),
     })
 }
@@ -949,7 +1013,12 @@ where
 /// (Δε_v, Δε_q, f)_k = reduced(σ_y(ε_M,k), ΔF_k),   ε_M,k+1 = ε_M,n + W_k/((1 − f_k) σ_y(ε_M,k))
 /// ΔF = F(ε_M) − F(ε_M,n) (exponential)  or  A(ε_M)(ε_M − ε_M,n) (backward Euler)
 /// ```
-fn picard<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, em_max: f64) -> Option<Vector3<f64>>
+fn picard<H, C, N>(
+    model: &Gtn<H, C, N>,
+    trial: &Trial,
+    nucleating: bool,
+    em_max: f64,
+) -> Option<Vector3<f64>>
 where
     H: HardeningLaw,
     C: CoalescenceLaw,
@@ -960,6 +1029,7 @@ where
     let map = |em: f64| -> Option<(f64, Vector3<f64>)> {
         let sy = model.hardening.flow_stress(p.yield_stress, em);
         let nucleated = match p.porosity_update {
+            _ if !nucleating => 0.0,
             PorosityUpdate::Exponential => {
                 model.nucleation.primitive(em) - model.nucleation.primitive(trial.em)
             }
@@ -1088,6 +1158,7 @@ where
         sy,
         fs,
         kappa,
+        nucleating: false,
         sensitivity: Some([[0.0, 0.0], [0.0, 1.0 / stiffness]]),
     }))
 }

@@ -88,7 +88,13 @@ pub(crate) fn continuum_tangent<N: NucleationLaw>(
     let phi_fs = t.c_f - 2.0 * q3 * pl.fs * t.inv_s;
     let work = pl.q * phi_q + pl.sm * phi_m;
     let em_rate = work / ((1.0 - pl.f) * pl.sy);
-    let f_rate = (1.0 - pl.f) * phi_m + nucleation.rate(pl.em) * em_rate;
+    // nucleation acts in tensile steps only (see the return map)
+    let a = if pl.nucleating {
+        nucleation.rate(pl.em)
+    } else {
+        0.0
+    };
+    let f_rate = (1.0 - pl.f) * phi_m + a * em_rate;
     let hp = -(phi_sy * hardening_modulus * em_rate + phi_fs * pl.kappa * f_rate);
     let i = tensor::identity();
     let cq = 2.0 * g * phi_q * n + k * phi_m * i;
