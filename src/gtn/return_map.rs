@@ -804,7 +804,11 @@ where
     // any trial state; the full Newton then only corrects for hardening and nucleation.
     let sy_n = model.hardening.flow_stress(p.yield_stress, trial.em);
     let mut y0 = Vector3::new(0.0, 0.0, trial.em);
-    if let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy_n, 0.0, false) {
+    let predictor = solve_reduced(model, trial, sy_n, 0.0, false);
+    // growth alone at the initial flow stress already fails the point: nucleation (more voids)
+    // and softening (less strength) can only fail it sooner
+    let predictor_failed = matches!(predictor, Ok(Return::Failed { .. })) && h <= 0.0;
+    if let Ok(Return::Plastic(pr)) = predictor {
         // (a closed-void predictor is only a start: hardening can keep the voids open)
         let em = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy_n)).min(em_max);
         y0 = Vector3::new(pr.dev, pr.deq, em);
@@ -819,17 +823,27 @@ where
     let (y, e) = match outcome {
         Ok(v) => v,
         Err((y, e)) => {
-            // compaction stalled with the voids (old or just nucleated) practically closed
-            if trial.sm < 0.0 && (e.f <= 1e-3 * trial.f || e.f < 1e-20) {
+            // compaction stalled: accept the closed-void state when the porosity a porous
+            // solution would keep there is negligible (f ≈ (1 − (q/σ_y)²)/(2 q1 cosh x) < 1e-20)
+            // or the iteration had already driven the voids practically shut
+            if trial.sm < 0.0 {
                 let dev = volumetric_of_porosity(update, trial.f, 0.0, 0.0);
                 match closed_full(model, trial, dev, want_sensitivity) {
                     Return::Failed { em } if em.is_nan() => {}
+                    Return::Plastic(pl) => {
+                        let u = pl.q / pl.sy;
+                        let x = 1.5 * q2 * pl.sm / pl.sy;
+                        let f_equiv = (1.0 - u * u).max(0.0) / (2.0 * q1 * x.cosh());
+                        if f_equiv < 1e-20 || e.f <= 1e-3 * trial.f || e.f < 1e-20 {
+                            return Ok(Return::Plastic(pl));
+                        }
+                    }
                     r => return Ok(r),
                 }
             }
             let at_cap = e.fs >= FAILED_FS_FRACTION * model.cap_effective;
             let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
-            if at_cap || at_softening_bound {
+            if at_cap || at_softening_bound || predictor_failed {
                 return Ok(Return::Failed { em: y[2] });
             }
             return Err(MaterialError::NotConverged {
