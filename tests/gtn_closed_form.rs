@@ -53,12 +53,20 @@ fn hydrostatic_limit_works() {
         let b = Plain::new(p).unwrap();
         // just below the elastic limit: elastic; just above: on the limit of the new porosity
         let below = b
-            .update(&b.initial_state(), &(tensor::identity() * (0.999 * lim / k / 3.0)), TangentRequest::NONE)
+            .update(
+                &b.initial_state(),
+                &(tensor::identity() * (0.999 * lim / k / 3.0)),
+                TangentRequest::NONE,
+            )
             .unwrap()
             .state;
         assert_eq!(below.porosity, p.porosity);
         let above = b
-            .update(&b.initial_state(), &(tensor::identity() * (1.01 * lim / k / 3.0)), TangentRequest::NONE)
+            .update(
+                &b.initial_state(),
+                &(tensor::identity() * (1.01 * lim / k / 3.0)),
+                TangentRequest::NONE,
+            )
             .unwrap()
             .state;
         assert!(above.porosity > p.porosity);
@@ -68,7 +76,11 @@ fn hydrostatic_limit_works() {
         assert!(tensor::von_mises(&above.stress) <= 1e-9 * lim);
         // compression is symmetric
         let comp = b
-            .update(&b.initial_state(), &(tensor::identity() * (-1.01 * lim / k / 3.0)), TangentRequest::NONE)
+            .update(
+                &b.initial_state(),
+                &(tensor::identity() * (-1.01 * lim / k / 3.0)),
+                TangentRequest::NONE,
+            )
             .unwrap()
             .state;
         let lim_c = hydrostatic_limit_stress(p.yield_stress, q[0], q[1], q[2], comp.porosity);
@@ -95,8 +107,15 @@ fn hydrostatic_path_exponential_exact_works() {
                 let ev = 0.3 * (i + 1) as f64 / n as f64;
                 let r = hydrostatic_path(&p, ev).unwrap();
                 let sm = tensor::mean(&s.stress);
-                assert!((s.porosity - r.porosity).abs() <= 1e-12 * r.porosity, "n={n} i={i}");
-                assert!((sm - r.mean_stress).abs() <= 1e-11 * r.mean_stress.abs(), "n={n} i={i}: {sm} vs {}", r.mean_stress);
+                assert!(
+                    (s.porosity - r.porosity).abs() <= 1e-12 * r.porosity,
+                    "n={n} i={i}"
+                );
+                assert!(
+                    (sm - r.mean_stress).abs() <= 1e-11 * r.mean_stress.abs(),
+                    "n={n} i={i}: {sm} vs {}",
+                    r.mean_stress
+                );
             }
         }
     }
@@ -109,7 +128,10 @@ fn hydrostatic_path_exponential_exact_works() {
     let b = Plain::new(p).unwrap();
     let mut errors = Vec::new();
     for (n, em_ref) in [(10, 0.46414), (100, 0.48526), (1000, 0.48779)] {
-        let em = hydrostatic_run(&b, 0.3, n).last().unwrap().matrix_plastic_strain;
+        let em = hydrostatic_run(&b, 0.3, n)
+            .last()
+            .unwrap()
+            .matrix_plastic_strain;
         assert!((em - em_ref).abs() < 1e-5, "n={n}: {em}");
         errors.push((closed - em).abs());
     }
@@ -228,7 +250,10 @@ fn frame_invariance_works() {
     let qr = tensor::rotation4(&r);
     let pre = tensor::from_components([4e-3, 1e-3, -1e-3, 5e-4, 0.0, 1e-3]);
     let de = tensor::from_components([2e-3, 5e-4, 1e-3, -3e-4, 2e-4, 0.0]);
-    let s = b.update(&b.initial_state(), &pre, TangentRequest::NONE).unwrap().state;
+    let s = b
+        .update(&b.initial_state(), &pre, TangentRequest::NONE)
+        .unwrap()
+        .state;
     let mut s_rot = s;
     s_rot.stress = qr * s.stress;
     s_rot.plastic_strain = qr * s.plastic_strain;
@@ -285,7 +310,11 @@ fn uniaxial_stress_reference_works() {
     let coarse = uniaxial_stress_run(&b, 0.30, 1000);
     let s = uniaxial_stress_run(&b, 0.30, 3000);
     let s11 = s.stress[0];
-    eprintln!("B.4 kernel (3000 steps): s = {:.7} bar, f = {:.8}", s11 / BAR, s.porosity);
+    eprintln!(
+        "B.4 kernel (3000 steps): s = {:.7} bar, f = {:.8}",
+        s11 / BAR,
+        s.porosity
+    );
     // theory B.4: "driver with 3000 steps agrees to 5e-7" (the stress)
     assert!((s11 - s_rk).abs() <= 5e-7 * s_rk, "{s11} vs {s_rk}");
     assert!(s.stress[1].abs() < 1e-9 * p.yield_stress);
@@ -310,5 +339,8 @@ fn closed_form_handles_errors() {
     assert!(uniaxial_stress_path(&p, 0.1, 10).is_err());
     let mut p = steel([1.0, 1.0, 1.0]);
     p.q1 = -1.0;
-    assert_eq!(hydrostatic_path_at_porosity(&p, 0.1).unwrap_err().name, "q1");
+    assert_eq!(
+        hydrostatic_path_at_porosity(&p, 0.1).unwrap_err().name,
+        "q1"
+    );
 }

@@ -40,10 +40,17 @@ fn all_effects() -> GtnParameters {
 
 /// The invariants every returned state must satisfy.
 fn check_state(p: &GtnParameters, s: &GtnState, what: &str) {
-    assert!(s.stress.iter().all(|v| v.is_finite()), "{what}: stress {s:?}");
+    assert!(
+        s.stress.iter().all(|v| v.is_finite()),
+        "{what}: stress {s:?}"
+    );
     assert!(s.plastic_strain.iter().all(|v| v.is_finite()), "{what}");
     assert!(s.matrix_plastic_strain.is_finite(), "{what}");
-    assert!((0.0..1.0).contains(&s.porosity), "{what}: f = {}", s.porosity);
+    assert!(
+        (0.0..1.0).contains(&s.porosity),
+        "{what}: f = {}",
+        s.porosity
+    );
     if !s.failed {
         let phi = yield_function(p, s);
         assert!(phi <= 1e-8, "{what}: Φ = {phi:e}");
@@ -60,7 +67,10 @@ impl BehaviourVisitor for Run {
         for de in &self.0 {
             let u = b.update(&s, de, TangentRequest::BOTH).unwrap();
             assert!(u.plastic_dissipation.is_finite());
-            for d in [u.consistent_tangent, u.continuum_tangent].into_iter().flatten() {
+            for d in [u.consistent_tangent, u.continuum_tangent]
+                .into_iter()
+                .flatten()
+            {
                 assert!(d.iter().all(|v| v.is_finite()));
             }
             s = u.state;
@@ -142,7 +152,10 @@ fn compaction_never_goes_negative_works() {
         // on the exact compressive branch of B.2 until the voids count as closed (f < 1e-100)
         let exact = hydrostatic_path(&p, -0.01 * (i + 1) as f64).unwrap();
         if exact.porosity > 1e-90 && s.porosity > 0.0 {
-            assert!((s.porosity - exact.porosity).abs() <= 1e-9 * exact.porosity, "step {i}");
+            assert!(
+                (s.porosity - exact.porosity).abs() <= 1e-9 * exact.porosity,
+                "step {i}"
+            );
         } else if exact.porosity < 1e-100 {
             assert_eq!(s.porosity, 0.0, "closed voids at step {i}");
         }
@@ -237,7 +250,11 @@ fn coalescence_to_failure_and_beyond_works() {
         ..b.initial_state()
     };
     let u = b
-        .update(&failed, &tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 0.01]), TangentRequest::BOTH)
+        .update(
+            &failed,
+            &tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 0.01]),
+            TangentRequest::BOTH,
+        )
         .unwrap();
     assert_eq!(u.state.stress, Mandel::zeros());
     assert_eq!(u.consistent_tangent.unwrap(), nalgebra::Matrix6::zeros());
@@ -307,7 +324,10 @@ fn degenerate_values_work() {
     // nucleation from f0 = 0 (the general 4×4 branch, not the von Mises shortcut)
     let mut p = all_effects();
     p.porosity = 0.0;
-    let states = run(p, vec![tensor::from_components([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]); 20]);
+    let states = run(
+        p,
+        vec![tensor::from_components([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]); 20],
+    );
     for s in &states {
         check_state(&p, s, "nucleation from 0");
     }
@@ -324,8 +344,12 @@ fn hard_cases_handle_errors() {
     }
     let mut bad_state = s;
     bad_state.stress[2] = f64::NAN;
-    assert!(b.update(&bad_state, &Mandel::zeros(), TangentRequest::NONE).is_err());
+    assert!(b
+        .update(&bad_state, &Mandel::zeros(), TangentRequest::NONE)
+        .is_err());
     let mut bad_state = s;
     bad_state.porosity = -0.1;
-    assert!(b.update(&bad_state, &Mandel::zeros(), TangentRequest::NONE).is_err());
+    assert!(b
+        .update(&bad_state, &Mandel::zeros(), TangentRequest::NONE)
+        .is_err());
 }

@@ -13,11 +13,7 @@ use voidlab::tensor::{Mandel, Mandel4};
 
 /// Parameter sets covering every instantiation and both growth updates.
 fn parameter_set(which: usize, f0: f64, backward_euler: bool) -> GtnParameters {
-    let mut p = GtnParameters::gurson(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        f0,
-    );
+    let mut p = GtnParameters::gurson(IsotropicElasticity::new(2.07e11, 0.3).unwrap(), 2.07e8, f0);
     if which % 2 == 1 {
         p.q1 = 1.5;
         p.q3 = 2.25;
@@ -92,7 +88,10 @@ impl BehaviourVisitor for Check {
             if u.plastic_dissipation < -1e-9 * scale * de.norm() {
                 return Err(format!("dissipation {}", u.plastic_dissipation));
             }
-            for d in [u.consistent_tangent, u.continuum_tangent].into_iter().flatten() {
+            for d in [u.consistent_tangent, u.continuum_tangent]
+                .into_iter()
+                .flatten()
+            {
                 if !d.iter().all(|v| v.is_finite()) {
                     return Err("non-finite tangent".into());
                 }
@@ -104,7 +103,9 @@ impl BehaviourVisitor for Check {
         for de in &self.preload {
             s = b.update(&s, de, TangentRequest::NONE).unwrap().state;
         }
-        let u = b.update(&s, &self.step, TangentRequest::CONSISTENT).unwrap();
+        let u = b
+            .update(&s, &self.step, TangentRequest::CONSISTENT)
+            .unwrap();
         if b.failed(&u.state) {
             return Ok(());
         }
@@ -119,7 +120,10 @@ impl BehaviourVisitor for Check {
                 if b.failed(&up.state) || b.failed(&dn.state) {
                     return None;
                 }
-                m.set_column(j, &((b.stress(&up.state) - b.stress(&dn.state)) / (2.0 * h)));
+                m.set_column(
+                    j,
+                    &((b.stress(&up.state) - b.stress(&dn.state)) / (2.0 * h)),
+                );
             }
             Some(m)
         };

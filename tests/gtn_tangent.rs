@@ -33,8 +33,16 @@ fn fd_error<B: Behaviour>(b: &B, state: &B::State, de: &Mandel) -> (f64, Mandel4
     for j in 0..6 {
         let mut e = Mandel::zeros();
         e[j] = h;
-        let sp = b.stress(&b.update(state, &(de + e), TangentRequest::NONE).unwrap().state);
-        let sm = b.stress(&b.update(state, &(de - e), TangentRequest::NONE).unwrap().state);
+        let sp = b.stress(
+            &b.update(state, &(de + e), TangentRequest::NONE)
+                .unwrap()
+                .state,
+        );
+        let sm = b.stress(
+            &b.update(state, &(de - e), TangentRequest::NONE)
+                .unwrap()
+                .state,
+        );
         fd.set_column(j, &((sp - sm) / (2.0 * h)));
     }
     ((fd - d).amax() / d.amax(), d)
@@ -55,7 +63,13 @@ fn check<B: Behaviour>(name: &str, b: &B, pre: &Mandel, de: &Mandel, plastic: bo
 fn consistent_tangent_matches_finite_differences_works() {
     let plain = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(steel()).unwrap();
     // elastic step from a virgin state
-    check("elastic", &plain, &Mandel::zeros(), &eps([1e-4, -2e-5, 0.0, 1e-5, 0.0, 0.0]), false);
+    check(
+        "elastic",
+        &plain,
+        &Mandel::zeros(),
+        &eps([1e-4, -2e-5, 0.0, 1e-5, 0.0, 0.0]),
+        false,
+    );
     // low triaxiality: shear with a little tension
     check(
         "low triaxiality",
@@ -168,8 +182,13 @@ fn continuum_tangent_matches_tiny_step_works() {
             type Output = (f64, f64, f64);
             fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> (f64, f64, f64) {
                 let pre = eps([4e-3, 2e-3, 1.5e-3, 0.0, 0.0, 1e-3]);
-                let s = b.update(&b.initial_state(), &pre, TangentRequest::NONE).unwrap().state;
-                let u = b.update(&s, &(pre * 1e-3), TangentRequest::CONTINUUM).unwrap();
+                let s = b
+                    .update(&b.initial_state(), &pre, TangentRequest::NONE)
+                    .unwrap()
+                    .state;
+                let u = b
+                    .update(&s, &(pre * 1e-3), TangentRequest::CONTINUUM)
+                    .unwrap();
                 let d_ep = u.continuum_tangent.unwrap();
                 // steps of 1e-10 and 1e-11 strain from the end state: the algorithmic tangent
                 // tends to D_ep at first order; Richardson removes that term
@@ -205,10 +224,16 @@ fn tangent_handles_errors() {
     assert!(b.update(&s, &bad, TangentRequest::BOTH).is_err());
     let mut s2 = s;
     s2.porosity = 1.5;
-    assert!(b.update(&s2, &Mandel::zeros(), TangentRequest::BOTH).is_err());
+    assert!(b
+        .update(&s2, &Mandel::zeros(), TangentRequest::BOTH)
+        .is_err());
     // no tangent is computed unless asked for
     let u = b
-        .update(&s, &eps([1e-2, 0.0, 0.0, 0.0, 0.0, 0.0]), TangentRequest::NONE)
+        .update(
+            &s,
+            &eps([1e-2, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            TangentRequest::NONE,
+        )
         .unwrap();
     assert!(u.consistent_tangent.is_none() && u.continuum_tangent.is_none());
 }

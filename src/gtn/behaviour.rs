@@ -221,7 +221,12 @@ where
     }
 
     /// Update of a failed point (module documentation, "After failure").
-    fn failed_update(&self, state: &GtnState, de: &Mandel, request: TangentRequest) -> Update<GtnState> {
+    fn failed_update(
+        &self,
+        state: &GtnState,
+        de: &Mandel,
+        request: TangentRequest,
+    ) -> Update<GtnState> {
         let k = self.bulk;
         let f_fail = self.cap_porosity;
         let sm_n = tensor::mean(&state.stress);

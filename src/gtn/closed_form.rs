@@ -77,8 +77,8 @@ const GL8: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_48),
     (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
     (0.525_532_409_916_329, 0.313_706_645_877_887_3),
     (0.796_666_477_413_626_7, 0.222_381_034_453_374_48),
     (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
@@ -116,12 +116,7 @@ pub fn hydrostatic_path_at_porosity(
     let lim = |g: f64| hydrostatic_limit_stress(sy, params.q1, params.q2, params.q3, g);
     let sm = sign * lim(f);
     let ev_p = ((1.0 - f0) / (1.0 - f)).ln();
-    let em = quadrature(
-        |g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)),
-        f0,
-        f,
-        400,
-    );
+    let em = quadrature(|g| sign * lim(g) / (sy * (1.0 - g) * (1.0 - g)), f0, f, 400);
     Ok(HydrostaticPoint {
         porosity: f,
         mean_stress: sm,
@@ -160,7 +155,8 @@ pub fn hydrostatic_path(
     let ev_of = |f: f64| -> f64 {
         let sign = if f >= f0 { 1.0 } else { -1.0 };
         ((1.0 - f0) / (1.0 - f)).ln()
-            + sign * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
+            + sign
+                * hydrostatic_limit_stress(params.yield_stress, params.q1, params.q2, params.q3, f)
                 / k
     };
     if volumetric_strain > 0.0 {
@@ -337,8 +333,14 @@ mod tests {
         );
         let mut p = steel([1.0, 1.0, 1.0]);
         p.porosity = 0.0;
-        assert_eq!(uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name, "porosity");
-        assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0), f64::INFINITY);
+        assert_eq!(
+            uniaxial_stress_path(&p, 0.1, 10).unwrap_err().name,
+            "porosity"
+        );
+        assert_eq!(
+            hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 0.0),
+            f64::INFINITY
+        );
         assert_eq!(hydrostatic_limit_stress(1.0, 1.0, 1.0, 1.0, 1.0), 0.0);
     }
 }

@@ -56,29 +56,27 @@ pub fn dispatch<V: BehaviourVisitor>(
     let coal = params.coalescence.is_some();
     let nucl = params.nucleation.is_some();
     Ok(match (hard, coal, nucl) {
-        (false, false, false) => {
-            visitor.visit(Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(params)?)
+        (false, false, false) => visitor.visit(
+            Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(params)?,
+        ),
+        (false, false, true) => visitor.visit(
+            Gtn::<NoHardening, NoCoalescence, ChuNeedleman>::new(params)?,
+        ),
+        (false, true, false) => visitor.visit(
+            Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(params)?,
+        ),
+        (false, true, true) => visitor.visit(
+            Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(params)?,
+        ),
+        (true, false, false) => visitor.visit(
+            Gtn::<LinearHardening, NoCoalescence, NoNucleation>::new(params)?,
+        ),
+        (true, false, true) => visitor.visit(
+            Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(params)?,
+        ),
+        (true, true, false) => {
+            visitor.visit(Gtn::<LinearHardening, TvergaardNeedleman, NoNucleation>::new(params)?)
         }
-        (false, false, true) => {
-            visitor.visit(Gtn::<NoHardening, NoCoalescence, ChuNeedleman>::new(params)?)
-        }
-        (false, true, false) => {
-            visitor.visit(Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(params)?)
-        }
-        (false, true, true) => {
-            visitor.visit(Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(params)?)
-        }
-        (true, false, false) => {
-            visitor.visit(Gtn::<LinearHardening, NoCoalescence, NoNucleation>::new(params)?)
-        }
-        (true, false, true) => {
-            visitor.visit(Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(params)?)
-        }
-        (true, true, false) => visitor.visit(Gtn::<
-            LinearHardening,
-            TvergaardNeedleman,
-            NoNucleation,
-        >::new(params)?),
         (true, true, true) => {
             visitor.visit(Gtn::<LinearHardening, TvergaardNeedleman, ChuNeedleman>::new(params)?)
         }
@@ -145,13 +143,16 @@ mod tests {
         assert_eq!(std::mem::size_of::<NoCoalescence>(), 0);
         assert_eq!(std::mem::size_of::<NoNucleation>(), 0);
         assert!(size_plain < size_all);
-        let yf = yield_function(&params(), &GtnState {
-            stress: crate::tensor::identity() * 0.0,
-            plastic_strain: Default::default(),
-            matrix_plastic_strain: 0.0,
-            porosity: 0.01,
-            failed: false,
-        });
+        let yf = yield_function(
+            &params(),
+            &GtnState {
+                stress: crate::tensor::identity() * 0.0,
+                plastic_strain: Default::default(),
+                matrix_plastic_strain: 0.0,
+                porosity: 0.01,
+                failed: false,
+            },
+        );
         assert!((yf - (2.0 * 0.01 - 1.0 - 1e-4)).abs() < 1e-15);
     }
 

@@ -109,7 +109,14 @@ impl GtnParameters {
         let inf = f64::INFINITY;
         // E and ν are validated by IsotropicElasticity::new; re-check in case of a hand-built value.
         check_range("young", self.elasticity.young(), 0.0, false, inf, false)?;
-        check_range("poisson", self.elasticity.poisson(), -1.0, false, 0.5, false)?;
+        check_range(
+            "poisson",
+            self.elasticity.poisson(),
+            -1.0,
+            false,
+            0.5,
+            false,
+        )?;
         check_range("yield_stress", self.yield_stress, 0.0, false, inf, false)?;
         check_range(
             "hardening_modulus",
@@ -126,7 +133,14 @@ impl GtnParameters {
         let fu = ultimate_porosity(self.q1, self.q3);
         check_range("porosity", self.porosity, 0.0, true, fu, false)?;
         if let Some(c) = &self.coalescence {
-            check_range("critical_porosity", c.critical_porosity, 0.0, true, 1.0, false)?;
+            check_range(
+                "critical_porosity",
+                c.critical_porosity,
+                0.0,
+                true,
+                1.0,
+                false,
+            )?;
             check_range(
                 "failure_porosity",
                 c.failure_porosity,
@@ -136,7 +150,14 @@ impl GtnParameters {
                 true,
             )?;
             // f* must not exceed f_u before f_F, so f_c must lie below f_u.
-            check_range("critical_porosity", c.critical_porosity, 0.0, true, fu, false)?;
+            check_range(
+                "critical_porosity",
+                c.critical_porosity,
+                0.0,
+                true,
+                fu,
+                false,
+            )?;
         }
         if let Some(n) = &self.nucleation {
             check_range("volume_fraction", n.volume_fraction, 0.0, true, 1.0, false)?;
@@ -182,7 +203,8 @@ mod tests {
 
     #[test]
     fn validate_handles_errors() {
-        let cases: Vec<(Box<dyn Fn(&mut GtnParameters)>, &str)> = vec![
+        type Mutation = Box<dyn Fn(&mut GtnParameters)>;
+        let cases: Vec<(Mutation, &str)> = vec![
             (Box::new(|p| p.yield_stress = 0.0), "yield_stress"),
             (Box::new(|p| p.yield_stress = f64::NAN), "yield_stress"),
             (

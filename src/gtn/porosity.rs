@@ -164,7 +164,8 @@ impl NucleationLaw for ChuNeedleman {
     fn rate(&self, em: f64) -> f64 {
         let n = &self.0;
         let z = (em - n.mean_strain) / n.deviation;
-        n.volume_fraction / (n.deviation * (2.0 * std::f64::consts::PI).sqrt()) * (-0.5 * z * z).exp()
+        n.volume_fraction / (n.deviation * (2.0 * std::f64::consts::PI).sqrt())
+            * (-0.5 * z * z).exp()
     }
     #[inline]
     fn rate_derivative(&self, em: f64) -> f64 {
@@ -187,7 +188,11 @@ mod tests {
 
     #[test]
     fn ultimate_porosity_works() {
-        assert_relative_eq!(ultimate_porosity(1.5, 2.25), 1.0 / 1.5, max_relative = 1e-15);
+        assert_relative_eq!(
+            ultimate_porosity(1.5, 2.25),
+            1.0 / 1.5,
+            max_relative = 1e-15
+        );
         assert_relative_eq!(ultimate_porosity(1.0, 1.0), 1.0, max_relative = 1e-15);
         // smaller root of 1 − 2 q1 f + q3 f² for q1 = 2, q3 = 3: f = (2 − 1)/3
         let fu = ultimate_porosity(2.0, 3.0);
@@ -229,7 +234,11 @@ mod tests {
             let fd = (law.rate(em + h) - law.rate(em - h)) / (2.0 * h);
             assert!((fd - law.rate_derivative(em)).abs() < 1e-7 * law.rate(0.3));
         }
-        assert_relative_eq!(law.primitive(10.0) - law.primitive(-10.0), 0.04, max_relative = 1e-12);
+        assert_relative_eq!(
+            law.primitive(10.0) - law.primitive(-10.0),
+            0.04,
+            max_relative = 1e-12
+        );
     }
 
     #[test]

@@ -126,7 +126,8 @@ fn yield_residuals(
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
     // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
     // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
-    let m1 = (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
+    let m1 =
+        (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
     let mut d1 = [0.0; 4];
     for k in 0..4 {
         d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];
@@ -163,7 +164,10 @@ fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64)
         ),
         PorosityUpdate::BackwardEuler => {
             let d = 1.0 + dev;
-            ((fn_ + dev + nucleated) / d, (1.0 - fn_ - nucleated) / (d * d))
+            (
+                (fn_ + dev + nucleated) / d,
+                (1.0 - fn_ - nucleated) / (d * d),
+            )
         }
     }
 }
@@ -201,7 +205,13 @@ where
     } else if H::ACTIVE || nucleating {
         solve_full(model, trial, nucleating, want_sensitivity)
     } else {
-        solve_reduced(model, trial, model.params.yield_stress, 0.0, want_sensitivity)
+        solve_reduced(
+            model,
+            trial,
+            model.params.yield_stress,
+            0.0,
+            want_sensitivity,
+        )
     }
 }
 
@@ -394,6 +404,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
     }
 
     /// Safeguarded Newton from (dev, deq); `Err` carries the last iterate when it fails.
+    // The iterate is returned by value on purpose: boxing it would allocate in the hot loop.
+    #[allow(clippy::result_large_err)]
     fn newton(&self, dev0: f64, deq0: f64) -> Result<(f64, f64, ReducedEval), ReducedEval> {
         let (mut dev, mut deq) = (dev0, deq0);
         let mut e = self.eval(dev, deq);
@@ -411,7 +423,11 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             };
             // rounding floor: a Newton correction below 1e-14 relative (1e-20 absolute strain)
             // cannot improve the iterate any further
-            let floor0 = if log_f { 1e-14 } else { 1e-14 * dev.abs() + 1e-20 };
+            let floor0 = if log_f {
+                1e-14
+            } else {
+                1e-14 * dev.abs() + 1e-20
+            };
             if step[0].abs() <= floor0
                 && step[1].abs() <= 1e-14 * deq.abs() + 1e-20
                 && e.converged(STALL_TOLERANCE)
@@ -713,6 +729,8 @@ where
     let eval = |y: &Vector3<f64>| eval_with(y, None);
     let converged = |e: &Eval, tol: f64| -> bool { (0..3).all(|i| e.r[i].abs() <= tol * e.m[i]) };
 
+    // The iterate is returned by value on purpose: boxing it would allocate in the hot loop.
+    #[allow(clippy::result_large_err)]
     let newton = |y0: Vector3<f64>| -> Result<(Vector3<f64>, Eval), (Vector3<f64>, Eval)> {
         let mut y = y0;
         let mut e = eval(&y);
@@ -751,7 +769,11 @@ where
             let mut accepted = false;
             for _ in 0..40 {
                 let mut yn = y + alpha * step;
-                yn[1] = if pinned { 0.0 } else { yn[1].clamp(0.0, deq_max) };
+                yn[1] = if pinned {
+                    0.0
+                } else {
+                    yn[1].clamp(0.0, deq_max)
+                };
                 yn[2] = yn[2].clamp(trial.em, em_max);
                 let nuc = nucleated(yn[2]).0;
                 let mut f_carried = None;
@@ -773,7 +795,12 @@ where
                 }
                 // f* ≤ cap, and normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
                 let clamped = yn[0]
-                    .min(volumetric_of_porosity(update, trial.f, nuc, model.cap_porosity))
+                    .min(volumetric_of_porosity(
+                        update,
+                        trial.f,
+                        nuc,
+                        model.cap_porosity,
+                    ))
                     .clamp(dev_lo, dev_hi);
                 if clamped != yn[0] {
                     yn[0] = clamped;
@@ -894,10 +921,7 @@ pub(crate) const CLOSED_POROSITY: f64 = 1e-100;
 ///
 /// `force` skips the test (used when the bracketing solve finds no root in compression).
 /// `sy` and `nucleated` are the frozen flow stress and nucleated fraction of the reduced solve.
-fn closed_voids<C: CoalescenceLaw>(
-    sys: &Reduced<'_, C>,
-    force: bool,
-) -> Option<Return> {
+fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<Return> {
     let trial = &sys.trial;
     if trial.sm >= 0.0 {
         return None;
@@ -941,7 +965,10 @@ fn closed_voids<C: CoalescenceLaw>(
         fs,
         kappa,
         nucleating: false,
-        sensitivity: Some([[0.0, 0.0], [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }]]),
+        sensitivity: Some([
+            [0.0, 0.0],
+            [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
+        ]),
     }))
 }
 

@@ -26,9 +26,9 @@ pub(crate) fn consistent_tangent(
     q_tr: f64,
     pl: &Plastic,
 ) -> Result<Mandel4, MaterialError> {
-    let [[a_v, b_v], [a_q, b_q]] = pl
-        .sensitivity
-        .ok_or(MaterialError::NonFinite("gtn tangent without sensitivities"))?;
+    let [[a_v, b_v], [a_q, b_q]] = pl.sensitivity.ok_or(MaterialError::NonFinite(
+        "gtn tangent without sensitivities",
+    ))?;
     let (k, g) = (bulk, shear);
     let r = if q_tr > 0.0 {
         pl.deq / q_tr

@@ -49,7 +49,11 @@ impl YieldTerms {
         let u = q / sy;
         // ln cosh|x| = |x| + ln(1 + e^{−2|x|}) − ln 2, exact and overflow-free
         let ln_cosh = ax + (-2.0 * ax).exp().ln_1p() - std::f64::consts::LN_2;
-        let ln_a = if u > 0.0 { 2.0 * u.ln() } else { f64::NEG_INFINITY };
+        let ln_a = if u > 0.0 {
+            2.0 * u.ln()
+        } else {
+            f64::NEG_INFINITY
+        };
         let ln_c = if fs > 0.0 {
             (2.0 * q1 * fs).ln() + ln_cosh
         } else {
@@ -192,8 +196,8 @@ mod tests {
     #[test]
     fn yield_terms_handle_errors() {
         // 100 GPa mean stress on a 207 MPa matrix: plain cosh overflows, the log form does not
-        let (sy, sm) = (2.07e8, 1.0e11);
-        assert!((1.5 * sm / sy as f64).cosh().is_infinite());
+        let (sy, sm) = (2.07e8_f64, 1.0e11_f64);
+        assert!((1.5 * sm / sy).cosh().is_infinite());
         let t = YieldTerms::new(1.5, 1.0, 2.25, sm, 1e9, sy, 0.01);
         assert!(t.r_phi.is_finite() && t.r_phi > 700.0);
         assert!(t.s_hat.is_finite() && t.c_f.is_finite() && t.p.is_finite());
