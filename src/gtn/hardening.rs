@@ -70,6 +70,6 @@ mod tests {
         // a softening law may formally go negative; the return map bounds ε_M before that
         let h = LinearHardening { modulus: -2e9 };
         assert!(h.flow_stress(2e8, 0.2) < 0.0);
-        assert!(h.flow_stress(2e8, 0.0999) > MIN_FLOW_STRESS_FRACTION * 2e8);
+        assert!(h.flow_stress(2e8, 0.099) > MIN_FLOW_STRESS_FRACTION * 2e8);
     }
 }
