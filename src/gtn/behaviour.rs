@@ -33,6 +33,26 @@ use crate::tensor::{self, Mandel, Mandel4};
 /// Largest opening volumetric strain remembered by a failed point (keeps f < 1 in f64).
 const MAX_OPENING: f64 = 30.0;
 
+/// The elastic-trial test Φ(σ_tr) ≤ 0 (theory A.5 step 2) with a single `exp`.
+///
+/// ```text
+/// Φ = (q/σ_y)² + 2 q1 f* cosh x − 1 − q3 f*²,  x = 3 q2 σ_m/(2σ_y);  |x| > 700 ⇒ outside
+/// ```
+/// Beyond |x| = 700 the cosh term alone exceeds 1e300·f*, so the trial is outside unless
+/// f* = 0 (von Mises), which is tested without the cosh term.
+#[inline]
+fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, q: f64, sy: f64, fs: f64) -> bool {
+    let u = q / sy;
+    if fs <= 0.0 {
+        return u <= 1.0;
+    }
+    let x = 1.5 * q2 * sm / sy;
+    if x.abs() > 700.0 {
+        return YieldTerms::new(q1, q2, q3, sm, q, sy, fs).r_phi <= 0.0;
+    }
+    u * u + 2.0 * q1 * fs * x.cosh() - 1.0 - q3 * fs * fs <= 0.0
+}
+
 /// State of a GTN material point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GtnState {
@@ -316,15 +336,15 @@ where
         }
         let p = &self.params;
         let (k, g) = (self.bulk, self.shear);
-        let stress_tr = state.stress + self.stiffness * de;
+        // σ_tr = σ_n + λ tr(Δε) I + 2G Δε (cheaper than the 6×6 product)
+        let lame_tr = (k - 2.0 * g / 3.0) * tensor::trace(de);
+        let mut stress_tr = state.stress + (2.0 * g) * de;
+        for i in 0..3 {
+            stress_tr[i] += lame_tr;
+        }
         let sm_tr = tensor::mean(&stress_tr);
         let s_tr = tensor::deviator(&stress_tr);
         let q_tr = (1.5 * s_tr.norm_squared()).sqrt();
-        let n = if q_tr > 0.0 {
-            (1.5 / q_tr) * s_tr
-        } else {
-            Mandel::zeros()
-        };
         let em_n = state.matrix_plastic_strain;
         let f_n = state.porosity;
         let (fs_n, _) = self.coalescence.effective(f_n);
@@ -335,8 +355,7 @@ where
             return Ok(u);
         }
         let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
-        let trial_terms = YieldTerms::new(p.q1, p.q2, p.q3, sm_tr, q_tr, sy_n, fs_n);
-        if trial_terms.r_phi <= 0.0 {
+        if trial_is_elastic(p.q1, p.q2, p.q3, sm_tr, q_tr, sy_n, fs_n) {
             return Ok(Update {
                 state: GtnState {
                     stress: stress_tr,
@@ -348,6 +367,11 @@ where
                 decohesion_dissipation: 0.0,
             });
         }
+        let n = if q_tr > 0.0 {
+            (1.5 / q_tr) * s_tr
+        } else {
+            Mandel::zeros()
+        };
         let trial = Trial {
             sm: sm_tr,
             q: q_tr,

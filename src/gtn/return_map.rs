@@ -182,6 +182,17 @@ fn volumetric_of_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, f: f
     }
 }
 
+/// Solves the 2×2 system `a x = b` by Cramer's rule (None when singular or non-finite).
+#[inline]
+fn solve2(a: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
+    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    let x = Vector2::new(
+        (b[0] * a[(1, 1)] - a[(0, 1)] * b[1]) / det,
+        (a[(0, 0)] * b[1] - a[(1, 0)] * b[0]) / det,
+    );
+    (det != 0.0 && x.iter().all(|v| v.is_finite())).then_some(x)
+}
+
 /// Solves the return map from a trial state known to be outside the yield surface.
 ///
 /// `pinned` (q_tr = 0): Δε_q is fixed at 0 and R1 is replaced by Δε_q = 0 (theory A.5 special case).
@@ -418,7 +429,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             let log_f = e.f > 0.0 && e.f_dev > 0.0;
             let t = if log_f { e.f / e.f_dev } else { 1.0 };
             let jt = Matrix2::new(e.j[(0, 0)] * t, e.j[(0, 1)], e.j[(1, 0)] * t, e.j[(1, 1)]);
-            let Some(step) = jt.lu().solve(&(-e.r)) else {
+            let Some(step) = solve2(&jt, &(-e.r)) else {
                 break;
             };
             // rounding floor: a Newton correction below 1e-14 relative (1e-20 absolute strain)

@@ -14,6 +14,8 @@
 
 /// Largest exponent passed to `exp` (e^700 ≈ 1e304 is still finite).
 const MAX_EXPONENT: f64 = 700.0;
+/// |x| up to which cosh x, sinh x and S are formed directly (e^300 ≈ 2e130, squares finite).
+const FAST_LIMIT: f64 = 300.0;
 
 /// The GTN yield terms at (σ_m, q, σ_y, f*) in ratio-to-S form, with their partial
 /// derivatives (theory A.2, scaled as described in the module documentation).
@@ -36,17 +38,52 @@ pub(crate) struct YieldTerms {
     pub c_f: f64,
     /// p = (q/σ_y)/S.
     pub p: f64,
+    /// tanh x.
+    pub tanh_x: f64,
     /// The R_Φ residual ln S − ln(1 + q3 f*²).
     pub r_phi: f64,
 }
 
 impl YieldTerms {
     /// Evaluates the terms. `fs` is f* ≥ 0, `sy` > 0, `q` ≥ 0.
+    ///
+    /// For |x| ≤ 300 (no overflow possible) the ratios are formed directly from one `exp`
+    /// and one `ln`; beyond, the log-sum-exp form below is used. Both are the same formulas.
     #[inline]
     pub fn new(q1: f64, q2: f64, q3: f64, sm: f64, q: f64, sy: f64, fs: f64) -> Self {
         let x = 1.5 * q2 * sm / sy;
-        let ax = x.abs();
         let u = q / sy;
+        if x.abs() <= FAST_LIMIT && (u > 1e-150 || fs > 1e-300) {
+            let e = x.exp();
+            let ei = 1.0 / e;
+            let ch = 0.5 * (e + ei);
+            let sh = 0.5 * (e - ei);
+            let a = u * u;
+            let c = 2.0 * q1 * fs * ch;
+            let s = a + c;
+            let inv_s = 1.0 / s;
+            let shift = 1.0 + q3 * fs * fs;
+            let r_phi = (s / shift).ln();
+            return Self {
+                x,
+                ln_s: r_phi + shift.ln(),
+                inv_s,
+                a_hat: a * inv_s,
+                s_hat: 2.0 * q1 * fs * sh * inv_s,
+                c_hat: c * inv_s,
+                c_f: 2.0 * q1 * ch * inv_s,
+                p: u * inv_s,
+                tanh_x: sh / ch,
+                r_phi,
+            };
+        }
+        Self::new_log(q1, q3, x, u, fs)
+    }
+
+    /// The overflow-free log-sum-exp evaluation (any x).
+    #[cold]
+    fn new_log(q1: f64, q3: f64, x: f64, u: f64, fs: f64) -> Self {
+        let ax = x.abs();
         // ln cosh|x| = |x| + ln(1 + e^{−2|x|}) − ln 2, exact and overflow-free
         let ln_cosh = ax + (-2.0 * ax).exp().ln_1p() - std::f64::consts::LN_2;
         let ln_a = if u > 0.0 {
@@ -69,7 +106,8 @@ impl YieldTerms {
         let inv_s = (-ln_s).min(MAX_EXPONENT).exp();
         let a_hat = (ln_a - ln_s).exp();
         let c_hat = (ln_c - ln_s).exp();
-        let s_hat = c_hat * x.tanh();
+        let tanh_x = x.tanh();
+        let s_hat = c_hat * tanh_x;
         let c_f = ((2.0 * q1).ln() + ln_cosh - ln_s).min(MAX_EXPONENT).exp();
         let p = u * inv_s;
         let r_phi = ln_s - (q3 * fs * fs).ln_1p();
@@ -82,6 +120,7 @@ impl YieldTerms {
             c_hat,
             c_f,
             p,
+            tanh_x,
             r_phi,
         }
     }
@@ -118,7 +157,7 @@ impl YieldTerms {
             1.5 * q2 / sy * (self.c_hat - self.s_hat * self.s_hat),
             -self.s_hat * dl[1],
             -self.c_hat * self.x / sy - self.s_hat * dl[2],
-            self.c_f * (self.x.tanh() - self.s_hat),
+            self.c_f * (self.tanh_x - self.s_hat),
         ]
     }
 
