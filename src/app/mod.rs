@@ -5,6 +5,7 @@
 pub mod build;
 pub mod cost;
 pub mod map;
+pub mod mpm;
 pub mod point;
 pub mod verify;
 
@@ -141,10 +142,6 @@ pub fn run_case(file: &Path, out: Option<&Path>) -> Result<CaseOutcome, AppError
     match kind {
         Kind::Point => point::run(file, &text, &out),
         Kind::Map => map::run(file, &text, &out),
-        Kind::Mpm => Err(AppError::Case(CaseError::key(
-            file,
-            "kind",
-            "kind = \"mpm\" is not available in this build yet",
-        ))),
+        Kind::Mpm => mpm::run(file, &text, &out),
     }
 }
