@@ -57,6 +57,16 @@ fn bench_gtn(c: &mut Criterion) {
     let plain = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(steel()).unwrap();
     let small = tensor::from_components([1e-5, -2e-6, 0.0, 1e-6, 0.0, 0.0]);
     let virgin = plain.initial_state();
+    // the interface floor: the linear elastic behaviour behind the same `Behaviour` trait
+    let elastic = voidlab::elastic::Elastic::new(*plain.elasticity());
+    let zero = Mandel::zeros();
+    g.bench_function("reference: Elastic behaviour update, no tangent", |bch| {
+        bch.iter(|| {
+            elastic
+                .update(black_box(&zero), black_box(&small), TangentRequest::NONE)
+                .unwrap()
+        })
+    });
     g.bench_function("elastic update, no tangent", |bch| {
         bch.iter(|| {
             plain

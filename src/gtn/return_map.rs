@@ -42,6 +42,9 @@ const TOLERANCE: f64 = 1e-13;
 const STALL_TOLERANCE: f64 = 1e-9;
 /// Geometric approach factor towards the bound f ≥ 0.
 const POROSITY_FLOOR_FRACTION: f64 = 0.1;
+/// Below this fraction of f_n the Newton iteration switches to ln f (strong compaction); above
+/// it Δε_v is the better-conditioned unknown and costs fewer transcendental functions.
+const LOG_POROSITY_FRACTION: f64 = 0.5;
 
 /// The elastic trial state of a step.
 #[derive(Debug, Clone, Copy)]
@@ -158,10 +161,10 @@ fn yield_residuals(
 #[inline]
 fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64) -> (f64, f64) {
     match update {
-        PorosityUpdate::Exponential => (
-            fn_ - (1.0 - fn_) * (-dev).exp_m1() + nucleated,
-            (1.0 - fn_) * (-dev).exp(),
-        ),
+        PorosityUpdate::Exponential => {
+            let growth = (1.0 - fn_) * (-dev).exp_m1();
+            (fn_ - growth + nucleated, (1.0 - fn_) + growth)
+        }
         PorosityUpdate::BackwardEuler => {
             let d = 1.0 + dev;
             (
@@ -426,7 +429,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             iterations += 1;
             // with f > 0 iterate in (ln f, Δε_q): near closed voids R1, R2 are nearly linear
             // in ln f, while Δε_v(f) suffers cancellation
-            let log_f = e.f > 0.0 && e.f_dev > 0.0;
+            let log_f = e.f > 0.0 && e.f_dev > 0.0 && e.f < LOG_POROSITY_FRACTION * self.trial.f;
             let t = if log_f { e.f / e.f_dev } else { 1.0 };
             let jt = Matrix2::new(e.j[(0, 0)] * t, e.j[(0, 1)], e.j[(1, 0)] * t, e.j[(1, 1)]);
             let Some(step) = solve2(&jt, &(-e.r)) else {
@@ -546,7 +549,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             } else {
                 lo = a;
             }
-            if hi - lo <= 1e-15 * hi {
+            // a start point only: Newton polishes it
+            if hi - lo <= 1e-12 * hi {
                 break;
             }
             // bisection in log space while the bracket spans decades, plain bisection after
@@ -600,7 +604,7 @@ fn bracket_reduced<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<(f64, f64)
         } else {
             hi = mid;
         }
-        if hi / lo - 1.0 < 1e-10 {
+        if hi / lo - 1.0 < 1e-6 {
             break;
         }
     }
@@ -751,7 +755,7 @@ where
             iterations += 1;
             // With f > 0 the iteration runs in (ln f, Δε_q, ε_M): near closed voids R1 and R2
             // are nearly linear in ln f, while Δε_v = Δε_v(f, ε_M) suffers cancellation.
-            let log_f = e.f > 0.0 && e.f_dev > 0.0;
+            let log_f = e.f > 0.0 && e.f_dev > 0.0 && e.f < LOG_POROSITY_FRACTION * trial.f;
             #[rustfmt::skip]
             let t = if log_f {
                 Matrix3::new(
