@@ -233,6 +233,37 @@ mod tests {
     }
 
     #[test]
+    fn fast_and_log_forms_agree_works() {
+        // the direct form (|x| ≤ 300) and the log-sum-exp form are the same formulas
+        let (q1, q2, q3, sy) = (1.5, 1.0, 2.25, 2.07e8);
+        for &(sm, q, fs) in &[
+            (1e8, 1.5e8, 0.01),
+            (-4e9, 3e7, 1e-12),
+            (4.1e10, 2e8, 0.3),
+            (0.0, 2e8, 0.05),
+        ] {
+            let fast = YieldTerms::new(q1, q2, q3, sm, q, sy, fs);
+            let slow = YieldTerms::new_log(q1, q3, 1.5 * q2 * sm / sy, q / sy, fs);
+            let pairs = [
+                (fast.r_phi, slow.r_phi),
+                (fast.a_hat, slow.a_hat),
+                (fast.s_hat, slow.s_hat),
+                (fast.c_hat, slow.c_hat),
+                (fast.c_f, slow.c_f),
+                (fast.p, slow.p),
+                (fast.tanh_x, slow.tanh_x),
+                (fast.ln_s, slow.ln_s),
+            ];
+            for (k, (a, b)) in pairs.iter().enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-13 * (a.abs() + 1e-300).max(1e-13),
+                    "{k}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn yield_terms_handle_errors() {
         // 100 GPa mean stress on a 207 MPa matrix: plain cosh overflows, the log form does not
         let (sy, sm) = (2.07e8_f64, 1.0e11_f64);
