@@ -15,6 +15,16 @@
 //! (what the MPM needs so that a failed particle neither crashes nor interpenetrates).
 //! f_fail is the porosity at f* = 0.985 f_u. The opening is remembered through f, so a gap must
 //! close before compression is transmitted. The opening strain saturates at θ = 30 (f < 1).
+//!
+//! # Compaction
+//! f never goes negative. A step that compacts f below 1e-100 closes the voids: f = 0 exactly and
+//! the point is von Mises from then on (without nucleation). A compressive step whose porous
+//! solution would keep f < 1e-20 is integrated as void closure plus von Mises (nucleation
+//! suppressed in that step). Nucleation acts in tensile steps only (σ_m,tr > 0).
+//!
+//! # Energy
+//! `plastic_dissipation` is σ_{n+1}:Δε_p = σ_m Δε_v + q Δε_q ≥ 0 for a return; the failing step
+//! reports the released elastic energy (see [`Gtn`]'s `fail`), failed rubble dissipates nothing.
 
 use super::hardening::{HardeningLaw, LinearHardening, NoHardening};
 use super::parameters::GtnParameters;
