@@ -317,6 +317,7 @@ mod tests {
             tolerance: 1e-12,
             relative: true,
             level: None,
+            compare: Compare::Equal,
         }
     }
 

@@ -210,12 +210,21 @@ pub fn level_rows(result: &StudyResult) -> Vec<Row> {
             // duration 2 h_f/c_L after the arrival; arrival = first crossing of half the plateau.
             let tau = 2.0 * result.scene.flyer_thickness / result.wave_speed;
             let t_wave = result.scene.target_thickness / result.wave_speed;
-            let mut mid: Vec<f64> = l.free_surface.iter().filter(|p| p.0 >= t_wave + 0.25 * tau && p.0 <= t_wave + 0.75 * tau).map(|p| p.1).collect();
+            let mut mid: Vec<f64> = l
+                .free_surface
+                .iter()
+                .filter(|p| p.0 >= t_wave + 0.25 * tau && p.0 <= t_wave + 0.75 * tau)
+                .map(|p| p.1)
+                .collect();
             if !mid.is_empty() {
                 mid.sort_by(f64::total_cmp);
                 let plateau = mid[mid.len() / 2];
                 row.insert("plateau_free_surface_velocity".into(), plateau);
-                if let Some(&(t, _)) = l.free_surface.iter().find(|p| p.1 >= 0.5 * plateau && plateau > 0.0) {
+                if let Some(&(t, _)) = l
+                    .free_surface
+                    .iter()
+                    .find(|p| p.1 >= 0.5 * plateau && plateau > 0.0)
+                {
                     row.insert("arrival_time".into(), t);
                 }
             }

@@ -1,0 +1,59 @@
+//! Goal: every bundled case under `cases/` runs end to end through the same entry point as
+//! `voidlab run` / `voidlab verify`, writes its results, and passes all of its checks (issue 3
+//! "Integration tests run every bundled case"). The references behind the checks are listed
+//! in reference/README.md.
+
+use std::path::Path;
+
+use voidlab::app::{self, verify};
+
+#[test]
+fn every_bundled_case_passes_its_checks() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cases = verify::find_cases(&root.join("cases")).unwrap();
+    assert!(cases.len() >= 15, "bundled cases missing: {cases:?}");
+    let out = std::env::temp_dir().join(format!("voidlab-bundled-{}", std::process::id()));
+    let mut failures = Vec::new();
+    for file in &cases {
+        let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
+        match app::run_case(file, Some(&out.join(&stem))) {
+            Ok(o) => {
+                assert!(!o.checks.is_empty(), "{stem} has no checks");
+                assert!(
+                    out.join(&stem).join("summary.json").exists(),
+                    "{stem}: no summary.json"
+                );
+                for c in o.checks.iter().filter(|c| !c.pass) {
+                    failures.push(format!(
+                        "{stem} / {}: value {:e}, reference {:e}, error {:e} > {:e} {}",
+                        c.name, c.value, c.reference, c.error, c.tolerance, c.note
+                    ));
+                }
+            }
+            Err(e) => failures.push(format!("{stem}: {e}")),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(
+        failures.is_empty(),
+        "failing checks:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn verify_table_lists_every_check() {
+    let rows = vec![verify::VerifyRow {
+        case: "c".into(),
+        check: "k".into(),
+        value: 1.0,
+        reference: 1.0,
+        error: 0.0,
+        tolerance: 1e-9,
+        pass: true,
+        note: String::new(),
+    }];
+    let t = verify::format_table(&rows);
+    assert!(t.lines().next().unwrap().starts_with("case  check"));
+    assert!(t.contains("PASS") && t.contains("1 checks: 1 passed, 0 failed"));
+}
