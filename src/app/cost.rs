@@ -14,7 +14,10 @@ use std::time::Instant;
 
 use serde_json::json;
 
+use super::mpm;
 use super::point::{self, PreparedPoint};
+use crate::case::Check;
+use crate::checks::Row;
 use super::{AppError, EXIT_PASS};
 use crate::case::{self, CaseError, Kind};
 use crate::report::plot::{write_line_plot, LinePlot, Series};
@@ -156,6 +159,56 @@ pub fn point_study(prep: &PreparedPoint) -> Result<CostStudy, AppError> {
     Ok(study)
 }
 
+/// The MPM ladder: the case's own cell sizes when it lists at least three, else h·2^−k,
+/// k = 0 … 4. Error: the case's first check on a level field (its error per level), or else
+/// the L1 distance of the free-surface record from the finest level's, relative to its peak.
+pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
+    let mut scene = m.case.scene.clone();
+    if scene.cell_sizes.len() < 3 {
+        let h = scene.cell_sizes[0];
+        scene.cell_sizes = (0..5).map(|k| h / 2f64.powi(k)).collect();
+    }
+    let result = mpm::simulate(m, &scene)?;
+    let rows = mpm::level_rows(&result);
+    let level_check = m.checks.iter().find(|c| rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
+    let (errors, reference): (Vec<f64>, String) = match level_check {
+        Some(c) => {
+            let one = Check { level: None, ..c.clone() };
+            let errs = rows
+                .iter()
+                .map(|r| {
+                    let pm = mpm::PreparedMpm { checks: vec![one.clone()], ..m.clone() };
+                    mpm::evaluate_checks(&pm, std::slice::from_ref(r), &Row::new())[0].error
+                })
+                .collect();
+            (errs, format!("check \"{}\"", c.name))
+        }
+        None => {
+            let finest = &result.levels.last().expect("levels").free_surface;
+            let peak = finest.iter().fold(0.0f64, |a, p| a.max(p.1.abs())).max(f64::MIN_POSITIVE);
+            let at = |rec: &[(f64, f64)], t: f64| {
+                let i = rec.partition_point(|p| p.0 < t).min(rec.len() - 1);
+                rec[i].1
+            };
+            let errs = result
+                .levels
+                .iter()
+                .map(|l| finest.iter().map(|&(t, u)| (at(&l.free_surface, t) - u).abs()).sum::<f64>() / (finest.len() as f64 * peak))
+                .collect();
+            (errs, "the finest level (free-surface velocity, mean |Δu|/u_max)".to_string())
+        }
+    };
+    let rungs: Vec<Rung> = result
+        .levels
+        .iter()
+        .zip(errors)
+        .map(|(l, e)| Rung { resolution: l.cell_size, wall_seconds: l.wall_seconds, error: e })
+        .collect();
+    // Order in 1/h: error ∝ h^p.
+    let usable: Vec<(f64, f64)> = rungs.iter().filter(|r| r.error > 0.0).map(|r| (1.0 / r.resolution, r.error)).collect();
+    Ok(CostStudy { resolution_name: "cell_size", order: observed_order(&usable), rungs, reference })
+}
+
 /// Writes `cost.csv`, `cost.json`, `cost.png` and `cost.svg`.
 pub fn write_study(study: &CostStudy, title: &str, out: &Path) -> Result<(), AppError> {
     let mut t = Table::new(&[study.resolution_name, "wall_seconds", "error"]);
@@ -202,6 +255,10 @@ pub fn run(file: &Path, out: &Path) -> Result<(CostStudy, i32), AppError> {
         Kind::Point => {
             let prep = point::prepare(file, &text)?;
             (point_study(&prep)?, prep.case.title.clone())
+        }
+        Kind::Mpm => {
+            let m = mpm::prepare(file, &text)?;
+            (mpm_study(&m)?, m.case.title.clone())
         }
         k => {
             return Err(AppError::Case(CaseError::key(
