@@ -88,44 +88,80 @@ fn row_at(table: &Table, index: usize) -> Row {
 
 /// Linear interpolation of column `y` at abscissa value `x` of column `xc` (rows in order).
 pub fn interpolate(table: &Table, xc: &str, yc: &str, x: f64) -> Option<f64> {
-    let xs = table.column(xc)?;
-    let ys = table.column(yc)?;
-    let n = xs.len();
-    if n == 0 {
-        return None;
+    Interpolator::new(table.column(xc)?, table.column(yc)?).at(x)
+}
+
+/// Linear interpolation in a tabulated y(x), x monotone or not (the first bracketing interval
+/// wins). Successive queries in increasing order cost O(1) amortised: the scan resumes at the
+/// last bracket.
+#[derive(Debug, Clone)]
+pub struct Interpolator {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    cursor: usize,
+}
+
+impl Interpolator {
+    /// Builds the interpolator of `ys` over `xs` (same length).
+    pub fn new(xs: Vec<f64>, ys: Vec<f64>) -> Self {
+        Self { xs, ys, cursor: 0 }
     }
-    let increasing = xs[n - 1] >= xs[0];
-    // Reference abscissae written with a round-off excess (0.080000000000001 for 0.08) snap to
-    // the end of the run.
-    let slack = 1e-9 * (xs[n - 1] - xs[0]).abs();
-    let (lo, hi) = if increasing {
-        (xs[0], xs[n - 1])
-    } else {
-        (xs[n - 1], xs[0])
-    };
-    let x = if x > hi && x - hi <= slack {
-        hi
-    } else if x < lo && lo - x <= slack {
-        lo
-    } else {
-        x
-    };
-    for i in 0..n.saturating_sub(1) {
-        let (a, b) = (xs[i], xs[i + 1]);
-        let inside = if increasing {
-            a <= x && x <= b
-        } else {
-            b <= x && x <= a
-        };
-        if inside {
-            if a == b {
-                return Some(ys[i + 1]);
-            }
-            let u = (x - a) / (b - a);
-            return Some(ys[i] + u * (ys[i + 1] - ys[i]));
+
+    /// y at `x`, or `None` outside the table.
+    pub fn at(&mut self, x: f64) -> Option<f64> {
+        let (xs, ys) = (&self.xs, &self.ys);
+        let n = xs.len();
+        if n == 0 {
+            return None;
         }
+        let increasing = xs[n - 1] >= xs[0];
+        // Reference abscissae written with a round-off excess (0.080000000000001 for 0.08)
+        // snap to the end of the run.
+        let slack = 1e-9 * (xs[n - 1] - xs[0]).abs();
+        let (lo, hi) = if increasing {
+            (xs[0], xs[n - 1])
+        } else {
+            (xs[n - 1], xs[0])
+        };
+        let x = if x > hi && x - hi <= slack {
+            hi
+        } else if x < lo && lo - x <= slack {
+            lo
+        } else {
+            x
+        };
+        if n == 1 {
+            return (xs[0] == x).then_some(ys[0]);
+        }
+        let inside = |i: usize| {
+            let (a, b) = (xs[i], xs[i + 1]);
+            if increasing {
+                a <= x && x <= b
+            } else {
+                b <= x && x <= a
+            }
+        };
+        let start = if self.cursor < n - 1
+            && (if increasing {
+                xs[self.cursor] <= x
+            } else {
+                xs[self.cursor] >= x
+            }) {
+            self.cursor
+        } else {
+            0
+        };
+        let i = (start..n - 1)
+            .find(|&i| inside(i))
+            .or_else(|| (0..start).find(|&i| inside(i)))?;
+        self.cursor = i;
+        let (a, b) = (xs[i], xs[i + 1]);
+        if a == b {
+            return Some(ys[i + 1]);
+        }
+        let u = (x - a) / (b - a);
+        Some(ys[i] + u * (ys[i + 1] - ys[i]))
     }
-    (n == 1 && xs[0] == x).then_some(ys[0])
 }
 
 fn row_for(results: &RunResults, check: &Check) -> Result<Row, String> {
@@ -234,12 +270,19 @@ pub fn evaluate(
             let h = &results.history;
             let (mut worst, mut worst_v, mut worst_r, mut scale, mut count) =
                 (0.0f64, f64::NAN, f64::NAN, 0.0f64, 0usize);
+            let (Some(xs), Some(ys)) = (h.column(x), h.column(&check.quantity)) else {
+                return CheckOutcome::failed(
+                    check,
+                    format!("`{x}` or `{}` is not a history column", check.quantity),
+                );
+            };
+            let mut interpolator = Interpolator::new(xs, ys);
             for r in rows {
                 let (xr, yr) = (r[*x_column], r[*y_column] * y_scale);
                 if x_max.is_some_and(|m| xr > m) {
                     continue;
                 }
-                let Some(v) = interpolate(h, x, &check.quantity, xr) else {
+                let Some(v) = interpolator.at(xr) else {
                     return CheckOutcome::failed(
                         check,
                         format!(

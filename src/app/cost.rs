@@ -16,10 +16,10 @@ use serde_json::json;
 
 use super::mpm;
 use super::point::{self, PreparedPoint};
-use crate::case::Check;
-use crate::checks::Row;
 use super::{AppError, EXIT_PASS};
+use crate::case::Check;
 use crate::case::{self, CaseError, Kind};
+use crate::checks::Row;
 use crate::report::plot::{write_line_plot, LinePlot, Series};
 use crate::report::{self, json_number, Table};
 
@@ -48,11 +48,11 @@ pub struct CostStudy {
 }
 
 /// Least-squares slope of log(error) against log(resolution), over finite positive errors
-/// above the round-off floor.
+/// above the round-off floor (1e-12; the errors are relative or in SI units).
 pub fn observed_order(points: &[(f64, f64)]) -> Option<f64> {
     let pts: Vec<(f64, f64)> = points
         .iter()
-        .filter(|(n, e)| *n > 0.0 && e.is_finite() && *e > 1e-14)
+        .filter(|(n, e)| *n > 0.0 && e.is_finite() && *e > 1e-12)
         .map(|(n, e)| (n.ln(), e.ln()))
         .collect();
     if pts.len() < 2 {
@@ -170,14 +170,23 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
     }
     let result = mpm::simulate(m, &scene)?;
     let rows = mpm::level_rows(&result);
-    let level_check = m.checks.iter().find(|c| rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
+    let level_check = m
+        .checks
+        .iter()
+        .find(|c| rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
     let (errors, reference): (Vec<f64>, String) = match level_check {
         Some(c) => {
-            let one = Check { level: None, ..c.clone() };
+            let one = Check {
+                level: None,
+                ..c.clone()
+            };
             let errs = rows
                 .iter()
                 .map(|r| {
-                    let pm = mpm::PreparedMpm { checks: vec![one.clone()], ..m.clone() };
+                    let pm = mpm::PreparedMpm {
+                        checks: vec![one.clone()],
+                        ..m.clone()
+                    };
                     mpm::evaluate_checks(&pm, std::slice::from_ref(r), &Row::new())[0].error
                 })
                 .collect();
@@ -185,7 +194,10 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
         }
         None => {
             let finest = &result.levels.last().expect("levels").free_surface;
-            let peak = finest.iter().fold(0.0f64, |a, p| a.max(p.1.abs())).max(f64::MIN_POSITIVE);
+            let peak = finest
+                .iter()
+                .fold(0.0f64, |a, p| a.max(p.1.abs()))
+                .max(f64::MIN_POSITIVE);
             let at = |rec: &[(f64, f64)], t: f64| {
                 let i = rec.partition_point(|p| p.0 < t).min(rec.len() - 1);
                 rec[i].1
@@ -193,20 +205,42 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
             let errs = result
                 .levels
                 .iter()
-                .map(|l| finest.iter().map(|&(t, u)| (at(&l.free_surface, t) - u).abs()).sum::<f64>() / (finest.len() as f64 * peak))
+                .map(|l| {
+                    finest
+                        .iter()
+                        .map(|&(t, u)| (at(&l.free_surface, t) - u).abs())
+                        .sum::<f64>()
+                        / (finest.len() as f64 * peak)
+                })
                 .collect();
-            (errs, "the finest level (free-surface velocity, mean |Δu|/u_max)".to_string())
+            (
+                errs,
+                "the finest level (free-surface velocity, mean |Δu|/u_max)".to_string(),
+            )
         }
     };
     let rungs: Vec<Rung> = result
         .levels
         .iter()
         .zip(errors)
-        .map(|(l, e)| Rung { resolution: l.cell_size, wall_seconds: l.wall_seconds, error: e })
+        .map(|(l, e)| Rung {
+            resolution: l.cell_size,
+            wall_seconds: l.wall_seconds,
+            error: e,
+        })
         .collect();
     // Order in 1/h: error ∝ h^p.
-    let usable: Vec<(f64, f64)> = rungs.iter().filter(|r| r.error > 0.0).map(|r| (1.0 / r.resolution, r.error)).collect();
-    Ok(CostStudy { resolution_name: "cell_size", order: observed_order(&usable), rungs, reference })
+    let usable: Vec<(f64, f64)> = rungs
+        .iter()
+        .filter(|r| r.error > 0.0)
+        .map(|r| (1.0 / r.resolution, r.error))
+        .collect();
+    Ok(CostStudy {
+        resolution_name: "cell_size",
+        order: observed_order(&usable),
+        rungs,
+        reference,
+    })
 }
 
 /// Writes `cost.csv`, `cost.json`, `cost.png` and `cost.svg`.

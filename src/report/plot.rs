@@ -130,6 +130,16 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
+/// Caption font size that keeps a long title inside the 900-pixel width.
+fn caption_size(title: &str) -> u32 {
+    let n = title.chars().count().max(1) as u32;
+    if n <= 64 {
+        22
+    } else {
+        (22 * 64 / n).max(11)
+    }
+}
+
 fn draw_line_plot<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     plot: &LinePlot,
@@ -148,7 +158,7 @@ fn draw_line_plot<DB: DrawingBackend>(
     let (x0, x1) = padded_range(data.iter().flatten().map(|p| p.0));
     let (y0, y1) = padded_range(data.iter().flatten().map(|p| p.1));
     let mut chart = ChartBuilder::on(&root)
-        .caption(&plot.title, ("sans-serif", 22))
+        .caption(&plot.title, ("sans-serif", caption_size(&plot.title)))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(75)
