@@ -85,6 +85,9 @@ impl SampleColumns for LocalizationSample {
     }
 }
 
+/// `det A(n)/det A^e` over the hemisphere for a plot: a label and (polar, azimuth, ratio) rows.
+pub type HemisphereField = (String, Vec<(f64, f64, f64)>);
+
 /// A validated point case.
 #[derive(Debug, Clone)]
 pub struct PreparedPoint {
@@ -145,7 +148,7 @@ pub struct PointResults {
     pub onset_json: Value,
     /// `det A(n)/det A^e` over the hemisphere at the onset (or at the lowest ratio), for a plot:
     /// (label, rows of (polar, azimuth, ratio)).
-    pub hemisphere: Option<(String, Vec<(f64, f64, f64)>)>,
+    pub hemisphere: Option<HemisphereField>,
 }
 
 fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<Option<f64>> {

@@ -229,15 +229,12 @@ impl DecohesionConfig {
                 false,
             )?;
         }
-        match (self.trigger, self.normal) {
-            (TriggerKind::Prescribed, None) => {
-                return Err(CaseError::key(
-                    file,
-                    "decohesion.normal",
-                    "missing; required by trigger = \"prescribed\" (a nonzero 3-vector)",
-                ))
-            }
-            _ => {}
+        if self.trigger == TriggerKind::Prescribed && self.normal.is_none() {
+            return Err(CaseError::key(
+                file,
+                "decohesion.normal",
+                "missing; required by trigger = \"prescribed\" (a nonzero 3-vector)",
+            ));
         }
         for (k, v) in [("decohesion.normal", self.normal)] {
             if let Some(n) = v {
