@@ -295,7 +295,8 @@ pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<Chec
                 for (i, r) in rows.iter().enumerate() {
                     let o = one(c, r);
                     let worse = worst.as_ref().is_none_or(|(_, w)| {
-                        (!o.pass && w.pass) || (o.pass == w.pass && (o.error > w.error || o.error.is_nan()))
+                        (!o.pass && w.pass)
+                            || (o.pass == w.pass && (o.error > w.error || o.error.is_nan()))
                     });
                     if worse {
                         worst = Some((i, o));
