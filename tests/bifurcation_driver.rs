@@ -95,3 +95,60 @@ fn generic_principal_state_brackets_h_crit() {
     let path = "e11 = [0, 1.6e-3]\n[[path.ratio]]\ncomponent = \"s22\"\nof = \"s11\"\nfactor = 0.3\n[[path.ratio]]\ncomponent = \"s33\"\nof = \"s11\"\nfactor = -0.2";
     bracket(n2 * n2, 0.3, path);
 }
+
+/// Goal: with coarse steps det A crosses zero inside one step; the driver locates the onset
+/// inside that step (det_a_ratio ≈ 0 there, theory C.6 step 3) and reports it in summary
+/// form, and the effects list names the analysis (issue 7 §2, §3).
+#[test]
+fn onset_inside_a_coarse_step_is_located() {
+    let text = r#"
+kind = "point"
+[material]
+model = "gtn"
+young = 207e9
+poisson = 0.3
+yield_stress = 207e6
+q1 = 1.5
+q2 = 1
+q3 = 2.25
+porosity = 0.01
+[path]
+times = [0, 1]
+steps = [6]
+e11 = [0, 0.006]
+e22 = [0, 0]
+e33 = [0, 0]
+[bifurcation]
+[output]
+plots = false
+"#;
+    let prep = point::prepare(Path::new("coarse.toml"), text).unwrap();
+    let r = point::simulate(&prep, &prep.path).unwrap();
+    assert!(r.effects.iter().any(|e| e == "bifurcation"));
+    let onset = r
+        .results
+        .onset
+        .expect("det A crosses zero inside one of the 1e-3 steps");
+    assert!(
+        onset["det_a_ratio"].abs() < 1e-8,
+        "{}",
+        onset["det_a_ratio"]
+    );
+    // Inside a step, not at a step end; within the first-order path error of 6 steps of the
+    // converged onset e = 0.0036235 (reference/README.md).
+    let e = onset["e11"];
+    assert!((e / 1e-3 - (e / 1e-3).round()).abs() > 1e-3, "{e}");
+    assert!((e - 0.0036235).abs() < 0.15 * 0.0036235, "{e}");
+    assert!(r.onset_json["time_bracket"].as_f64().unwrap() < 1e-9);
+    for c in ["s11", "porosity", "n1", "m1"] {
+        assert!(
+            r.results
+                .history
+                .column(c)
+                .unwrap()
+                .iter()
+                .all(|v| v.is_finite()),
+            "{c}"
+        );
+    }
+}

@@ -197,3 +197,45 @@ fn help_is_available_for_each_command() {
         );
     }
 }
+
+#[test]
+fn snap_back_is_refused_naming_the_limit() {
+    // theory D.4: mode-I limit 2 M G_I / τ_n0² = 5.57 cm for this steel; L_e = 10 cm exceeds it.
+    let text = r#"
+kind = "point"
+[material]
+model = "elastic"
+young = 207e9
+poisson = 0.3
+[decohesion]
+normal_strength = 500e6
+shear_strength = 500e6
+opening_energy = 25e3
+shear_energy = 25e3
+effective_length = 0.1
+trigger = "prescribed"
+normal = [1, 0, 0]
+[path]
+times = [0, 1]
+steps = [100]
+e11 = [0, 0.02]
+e22 = [0, 0]
+e33 = [0, 0]
+[[check]]
+name = "G_I"
+quantity = "decohesion_energy_per_area"
+formula = "decohesion_opening_energy"
+tolerance = 1e-3
+"#;
+    let (code, stderr, summary) = run("snapback", text);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(!summary);
+    assert!(
+        stderr.contains("snap-back") && stderr.contains("mode I"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("1.000000e-1"),
+        "the given L_e is named: {stderr}"
+    );
+}
