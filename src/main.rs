@@ -75,7 +75,7 @@ fn main() -> ExitCode {
             match app::verify::verify(&dir, &out) {
                 Ok(rows) => {
                     print!("{}", app::verify::format_table(&rows));
-                    if !rows.is_empty() && rows.iter().all(|r| r.pass) {
+                    if !rows.is_empty() && rows.iter().all(|r| r.outcome.pass) {
                         EXIT_PASS
                     } else {
                         EXIT_CHECK_FAILED

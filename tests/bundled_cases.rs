@@ -45,13 +45,16 @@ fn every_bundled_case_passes_its_checks() {
 fn verify_table_lists_every_check() {
     let rows = vec![verify::VerifyRow {
         case: "c".into(),
-        check: "k".into(),
-        value: 1.0,
-        reference: 1.0,
-        error: 0.0,
-        tolerance: 1e-9,
-        pass: true,
-        note: String::new(),
+        outcome: voidlab::checks::CheckOutcome {
+            name: "k".into(),
+            quantity: "s11".into(),
+            value: 1.0,
+            reference: 1.0,
+            error: 0.0,
+            tolerance: 1e-9,
+            pass: true,
+            note: String::new(),
+        },
     }];
     let t = verify::format_table(&rows);
     assert!(t.lines().next().unwrap().starts_with("case  check"));

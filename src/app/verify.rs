@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{run_case, AppError, CaseOutcome};
+use crate::checks::CheckOutcome;
 
 /// Every `*.toml` below `dir`, sorted, so the table order is stable.
 pub fn find_cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
@@ -22,25 +23,30 @@ pub fn find_cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// One row of the verify table.
+/// One row of the verify table: a case and one of its check outcomes (a case that could not
+/// run, or carries no check, gives one failing row that says why).
 #[derive(Debug, Clone)]
 pub struct VerifyRow {
     /// Case file stem.
     pub case: String,
-    /// Check name (or `run` for a case that could not run).
-    pub check: String,
-    /// Value.
-    pub value: f64,
-    /// Reference.
-    pub reference: f64,
-    /// Error.
-    pub error: f64,
-    /// Tolerance.
-    pub tolerance: f64,
-    /// Pass.
-    pub pass: bool,
-    /// Why a row failed without numbers.
-    pub note: String,
+    /// The check (name, value, reference, error, tolerance, pass, note).
+    pub outcome: CheckOutcome,
+}
+
+fn failing_row(case: &str, check: &str, note: String) -> VerifyRow {
+    VerifyRow {
+        case: case.to_string(),
+        outcome: CheckOutcome {
+            name: check.into(),
+            quantity: String::new(),
+            value: f64::NAN,
+            reference: f64::NAN,
+            error: f64::NAN,
+            tolerance: f64::NAN,
+            pass: false,
+            note,
+        },
+    }
 }
 
 /// Runs all cases under `dir`, writing each case's results to `out/<stem>/`.
@@ -54,36 +60,16 @@ pub fn verify(dir: &Path, out: &Path) -> std::io::Result<Vec<VerifyRow>> {
             .into_owned();
         let result: Result<CaseOutcome, AppError> = run_case(&file, Some(&out.join(&stem)));
         match result {
-            Ok(o) if o.checks.is_empty() => rows.push(VerifyRow {
-                case: stem,
-                check: "(no checks)".into(),
-                value: f64::NAN,
-                reference: f64::NAN,
-                error: f64::NAN,
-                tolerance: f64::NAN,
-                pass: false,
-                note: "a bundled case must carry checks".into(),
-            }),
+            Ok(o) if o.checks.is_empty() => rows.push(failing_row(
+                &stem,
+                "(no checks)",
+                "a bundled case must carry checks".into(),
+            )),
             Ok(o) => rows.extend(o.checks.into_iter().map(|c| VerifyRow {
                 case: stem.clone(),
-                check: c.name,
-                value: c.value,
-                reference: c.reference,
-                error: c.error,
-                tolerance: c.tolerance,
-                pass: c.pass,
-                note: c.note,
+                outcome: c,
             })),
-            Err(e) => rows.push(VerifyRow {
-                case: stem,
-                check: "run".into(),
-                value: f64::NAN,
-                reference: f64::NAN,
-                error: f64::NAN,
-                tolerance: f64::NAN,
-                pass: false,
-                note: e.to_string(),
-            }),
+            Err(e) => rows.push(failing_row(&stem, "run", e.to_string())),
         }
     }
     Ok(rows)
@@ -112,12 +98,16 @@ pub fn format_table(rows: &[VerifyRow]) -> String {
     for r in rows {
         table.push([
             r.case.clone(),
-            r.check.clone(),
-            num(r.value),
-            num(r.reference),
-            num(r.error),
-            num(r.tolerance),
-            if r.pass { "PASS".into() } else { "FAIL".into() },
+            r.outcome.name.clone(),
+            num(r.outcome.value),
+            num(r.outcome.reference),
+            num(r.outcome.error),
+            num(r.outcome.tolerance),
+            if r.outcome.pass {
+                "PASS".into()
+            } else {
+                "FAIL".into()
+            },
         ]);
     }
     let widths: Vec<usize> = (0..7)
@@ -149,10 +139,16 @@ pub fn format_table(rows: &[VerifyRow]) -> String {
             s.push('\n');
         }
     }
-    for r in rows.iter().filter(|r| !r.pass && !r.note.is_empty()) {
-        s.push_str(&format!("FAIL {} / {}: {}\n", r.case, r.check, r.note));
+    for r in rows
+        .iter()
+        .filter(|r| !r.outcome.pass && !r.outcome.note.is_empty())
+    {
+        s.push_str(&format!(
+            "FAIL {} / {}: {}\n",
+            r.case, r.outcome.name, r.outcome.note
+        ));
     }
-    let passed = rows.iter().filter(|r| r.pass).count();
+    let passed = rows.iter().filter(|r| r.outcome.pass).count();
     s.push_str(&format!(
         "{} checks: {} passed, {} failed\n",
         rows.len(),
