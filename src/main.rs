@@ -33,6 +33,9 @@ enum Command {
         /// Where the results go (default `out/`).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Also write a JUnit XML report of the checks to this file.
+        #[arg(long)]
+        junit: Option<PathBuf>,
     },
     /// Work–precision study: rerun a case on a ladder of step counts (point) or cell sizes (mpm);
     /// writes cost.csv, cost.json and cost.png/svg (exit 0 on success, 2 for bad input).
@@ -70,11 +73,20 @@ fn main() -> ExitCode {
                 EXIT_BAD_INPUT
             }
         },
-        Command::Verify { dir, out } => {
+        Command::Verify { dir, out, junit } => {
             let dir = dir.unwrap_or_else(|| PathBuf::from("cases"));
             match app::verify::verify(&dir, &out) {
                 Ok(rows) => {
                     print!("{}", app::verify::format_table(&rows));
+                    if let Some(path) = &junit {
+                        if let Err(e) = voidlab::report::atomic_write(
+                            path,
+                            app::verify::junit_xml(&rows).as_bytes(),
+                        ) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                    }
                     if !rows.is_empty() && rows.iter().all(|r| r.outcome.pass) {
                         EXIT_PASS
                     } else {

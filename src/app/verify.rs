@@ -157,3 +157,64 @@ pub fn format_table(rows: &[VerifyRow]) -> String {
     ));
     s
 }
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The rows as a JUnit XML report (one test suite per case, one test case per check), the
+/// format CI systems read (MTest writes the same).
+pub fn junit_xml(rows: &[VerifyRow]) -> String {
+    let mut cases: Vec<&str> = rows.iter().map(|r| r.case.as_str()).collect();
+    cases.dedup();
+    let failures = rows.iter().filter(|r| !r.outcome.pass).count();
+    let mut x = format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"voidlab verify\" tests=\"{}\" failures=\"{failures}\">\n", rows.len());
+    for case in cases {
+        let mine: Vec<&VerifyRow> = rows.iter().filter(|r| r.case == case).collect();
+        let f = mine.iter().filter(|r| !r.outcome.pass).count();
+        x.push_str(&format!(
+            "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{f}\">\n",
+            xml_escape(case),
+            mine.len()
+        ));
+        for r in mine {
+            let o = &r.outcome;
+            x.push_str(&format!(
+                "    <testcase classname=\"{}\" name=\"{}\">",
+                xml_escape(case),
+                xml_escape(&o.name)
+            ));
+            if !o.pass {
+                x.push_str(&format!(
+                    "<failure message=\"error {:e} &gt; tolerance {:e}\">value {:e}, reference {:e}. {}</failure>",
+                    o.error,
+                    o.tolerance,
+                    o.value,
+                    o.reference,
+                    xml_escape(&o.note)
+                ));
+            }
+            x.push_str("</testcase>\n");
+        }
+        x.push_str("  </testsuite>\n");
+    }
+    x.push_str("</testsuites>\n");
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn junit_xml_works() {
+        let rows = vec![failing_row("a<b", "run", "bad \"input\"".into())];
+        let x = junit_xml(&rows);
+        assert!(x.contains("<testsuite name=\"a&lt;b\" tests=\"1\" failures=\"1\">"));
+        assert!(x.contains("bad &quot;input&quot;"));
+        assert!(x.contains("failures=\"1\""));
+    }
+}
