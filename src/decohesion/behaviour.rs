@@ -35,6 +35,17 @@ pub struct OnsetCheck {
     pub mode: Vector3<f64>,
 }
 
+/// The scalar part of an [`OnsetCheck`]: what every bulk step needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnsetScreen {
+    /// Onset margin: positive before onset, `≤ 0` once the crack must start.
+    pub margin: f64,
+    /// The reported indicator (τ_e on the prescribed normal, or `det_a_ratio`).
+    pub indicator: f64,
+    /// Effective traction to report before onset (0 when the criterion has none).
+    pub effective_traction: f64,
+}
+
 /// Decides at the end of a bulk step whether (and with which n, m and strengths) a crack starts.
 ///
 /// Implementations are small value types, so `Decohering<B, O>` is monomorphised per criterion.
@@ -54,6 +65,36 @@ pub trait OnsetCriterion: Clone + Send + Sync + std::fmt::Debug {
         consistent_tangent: Option<&Mandel4>,
         continuum_tangent: Option<&Mandel4>,
     ) -> Result<OnsetCheck, MaterialError>;
+
+    /// The onset margin, indicator and effective traction alone, without the crack's n and m.
+    ///
+    /// ```text
+    /// screen(σ, D) = (margin, indicator, τ_e)  of  check(σ, D)
+    /// ```
+    /// Called on every bulk step, so criteria whose n, m are costly (a null vector, a
+    /// hemisphere search) override it; `check` then runs only once, at onset.
+    /// Default: [`OnsetCriterion::check`].
+    fn screen(
+        &self,
+        elasticity: &IsotropicElasticity,
+        parameters: &DecohesionParameters,
+        stress: &Mandel,
+        consistent_tangent: Option<&Mandel4>,
+        continuum_tangent: Option<&Mandel4>,
+    ) -> Result<OnsetScreen, MaterialError> {
+        let c = self.check(
+            elasticity,
+            parameters,
+            stress,
+            consistent_tangent,
+            continuum_tangent,
+        )?;
+        Ok(OnsetScreen {
+            margin: c.margin,
+            indicator: c.indicator,
+            effective_traction: c.effective_traction,
+        })
+    }
 
     /// Strengths `(τ_n0, τ_t0)` of the crack that starts at `stress` on `normal`.
     /// Default: the input strengths.
@@ -177,6 +218,50 @@ impl OnsetCriterion for BifurcationOnset {
             effective_traction: 0.0,
             normal: loc.normal,
             mode: loc.mode,
+        })
+    }
+
+    /// With a fixed normal only `det A(n)/det A^e` is needed before onset: one 3×3
+    /// determinant of the acoustic tensor (theory C.1, C.6); the null vector m (an SVD) is
+    /// left to [`OnsetCriterion::check`] at onset.
+    ///
+    /// ```text
+    /// margin = det A(n̂) / (G² (λ + 2G)),   A_ik = n_j D_ijkl n_l
+    /// ```
+    fn screen(
+        &self,
+        elasticity: &IsotropicElasticity,
+        parameters: &DecohesionParameters,
+        stress: &Mandel,
+        consistent: Option<&Mandel4>,
+        continuum: Option<&Mandel4>,
+    ) -> Result<OnsetScreen, MaterialError> {
+        let Some(n) = &self.fixed_normal else {
+            let c = self.check(elasticity, parameters, stress, consistent, continuum)?;
+            return Ok(OnsetScreen {
+                margin: c.margin,
+                indicator: c.indicator,
+                effective_traction: c.effective_traction,
+            });
+        };
+        let tangent = if self.use_consistent_tangent {
+            consistent
+        } else {
+            continuum
+        }
+        .ok_or(MaterialError::NonFinite(
+            "bulk tangent for the bifurcation check",
+        ))?;
+        let length = n.norm();
+        let ratio = crate::bifurcation::acoustic_tensor(tangent, &(n / length)).determinant()
+            / elasticity.acoustic_determinant();
+        if !ratio.is_finite() {
+            return Err(MaterialError::NonFinite("det A ratio"));
+        }
+        Ok(OnsetScreen {
+            margin: ratio,
+            indicator: ratio,
+            effective_traction: 0.0,
         })
     }
 
@@ -428,12 +513,12 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         }
 
         let bulk_request = self.bulk_request(request);
-        let evaluate = |fraction: f64| -> Result<(Update<B::State>, OnsetCheck), MaterialError> {
+        let evaluate = |fraction: f64| -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
             let u = self
                 .bulk
                 .update(&state.bulk, &(fraction * strain_increment), bulk_request)?;
             let stress = self.bulk.stress(&u.state);
-            let check = self.onset.check(
+            let check = self.onset.screen(
                 elasticity,
                 &self.parameters,
                 &stress,
@@ -501,8 +586,16 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
                 side = 1;
             }
         }
-        let (onset_update, onset_check) = best;
+        let (onset_update, _) = best;
         let onset_stress = self.bulk.stress(&onset_update.state);
+        // n and m only now, once per crack.
+        let onset_check = self.onset.check(
+            elasticity,
+            &self.parameters,
+            &onset_stress,
+            onset_update.consistent_tangent.as_ref(),
+            onset_update.continuum_tangent.as_ref(),
+        )?;
         let crack = self.start_crack(&onset_stress, &onset_check)?;
         let rest = (1.0 - a_hi) * strain_increment;
         let cu = crack_update(elasticity, &crack, &onset_stress, &rest, le, want_tangent)?;

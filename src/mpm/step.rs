@@ -449,7 +449,13 @@ pub fn update_with_substeps<B: Behaviour>(
 ) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
     // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
     let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
-    let mut depth = 0;
+    // The common case: one piece, no clone of the state.
+    match behaviour.update(state, strain_increment, TangentRequest::NONE) {
+        Ok(u) if u.plastic_dissipation >= -dissipation_tolerance => return Ok((u, 1)),
+        Ok(_) | Err(crate::error::MaterialError::NotConverged { .. }) => {}
+        Err(e) => return Err(e),
+    }
+    let mut depth = 1;
     loop {
         let pieces = 1usize << depth;
         let de = strain_increment / pieces as f64;
