@@ -10,7 +10,12 @@
 //!   D_dec ≥ (separated particles) × G_I;
 //! - D.4: an L_e above the snap-back limit 2 M G_I/τ_n0² is refused with a clear error.
 //!
-//! Also: mesh convergence of the dissipation, energy balance, no NaN.
+//! - The cure (issue 6, "With decohesion"): near the spall threshold (v = 30 m/s, a pulse of
+//!   Z_L v/2 = 702 MPa, 8 % above τ_n0) the decohesion energy per area and the final
+//!   free-surface velocity converge under refinement, the two finest of four levels agree
+//!   within 5 %, and the energy error is below 2 % on every level.
+//!
+//! Also: energy balance, no NaN.
 
 use nalgebra::Vector3;
 use voidlab::decohesion::{Decohering, DecohesionParameters, JumpDirection, PrescribedOnset};
@@ -127,4 +132,43 @@ fn snap_back_is_refused() {
         }
         other => panic!("expected a snap-back error, got {other:?}"),
     }
+}
+
+#[test]
+fn decohesion_cure_converges() {
+    // Four levels, h = 0.25 mm to 31.25 µm (the seed's finest and a finer one). L_e = h/3
+    // stays far below the snap-back limit 2 M G_I/τ_n0² = 1.32 mm (D.4).
+    let cells = [2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5];
+    let g = 1e3;
+    let r = run(&cells, 30.0, g).unwrap();
+    let mut d_dec = Vec::new();
+    let mut u_final = Vec::new();
+    for l in &r.levels {
+        let separated: Vec<f64> = (0..l.profile.position.len())
+            .filter(|&i| l.profile.failed[i])
+            .map(|i| l.profile.position[i])
+            .collect();
+        println!(
+            "h = {:e}: final u_fs {:.2} m/s, D_dec {:.1} J/m² ({:.2} G_I), separated {} at {:?} mm, energy error {:.3e}",
+            l.cell_size,
+            l.signal.final_velocity,
+            l.ledger.decohesion,
+            l.ledger.decohesion / g,
+            separated.len(),
+            separated.iter().map(|x| (x * 1e5).round() / 100.0).collect::<Vec<_>>(),
+            l.max_energy_error
+        );
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        assert!(!separated.is_empty(), "the target must spall");
+        for x in &separated {
+            assert!((x - 0.005).abs() < 0.5e-3, "separated particle at {x}");
+        }
+        assert!(l.ledger.decohesion >= separated.len() as f64 * g * (1.0 - 1e-6));
+        d_dec.push(l.ledger.decohesion);
+        u_final.push(l.signal.final_velocity);
+    }
+    let n = cells.len();
+    let rel = |a: &[f64]| (a[n - 1] - a[n - 2]).abs() / a[n - 1];
+    assert!(rel(&d_dec) < 0.05, "D_dec {d_dec:?}");
+    assert!(rel(&u_final) < 0.05, "final u_fs {u_final:?}");
 }
