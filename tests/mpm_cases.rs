@@ -1,7 +1,7 @@
 //! Goal: the bundled MPM cases (`cases/mpm/*.toml`) carry a `[scene]` table that the MPM
 //! accepts (interface.md "MPM runs": fixed keys, unknown keys rejected), with the seed's
 //! conditions (issue 6: 1.0 cm target, 3 particles per cell, cell sizes 0.1 … 0.00625 cm,
-//! 0–5 µs), and the decohesion case has a sixth, finer level.
+//! 0–5 µs), and the decohesion cases have a sixth, finer level.
 
 use voidlab::mpm::Scene;
 
@@ -27,6 +27,9 @@ fn bundled_cases_work() {
     let d = scene("flyer_plate_decohesion.toml");
     assert_eq!(d.cell_sizes.len(), 6);
     assert!(d.cell_sizes[5] < seed[4]);
+    let e = scene("flyer_plate_decohesion_elastic.toml");
+    assert_eq!(e.cell_sizes.len(), 6);
+    assert_eq!(e.cell_sizes[..5], seed);
     let v = scene("flyer_plate_velocity_sweep.toml");
     assert!(v.velocities().len() > 3);
 }

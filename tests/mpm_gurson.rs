@@ -153,3 +153,56 @@ fn gurson_mesh_study_does_not_converge() {
     // A spurious scab on the coarsest level: the result depends on the mesh.
     assert!(u[0] > 4.0 * u[n - 1], "{u:?}");
 }
+
+#[test]
+fn gurson_spall_window_localizes() {
+    // The seed's study in the spall window of the compacting Gurson material, v = 150 m/s
+    // (cases/mpm/flyer_plate_gurson.toml): the pulse compacts the voids to f ~ 2e-4 without
+    // closing them (uniaxial strain to 1.6 %, converged in the step size), and the tension
+    // regrows them. Pure GTN softening then localizes in fewer and fewer particles: the
+    // porosity peak sharpens with every refinement (E.4), and the spall signal differs from
+    // level to level (the seed's finding).
+    let s: Scene = toml::from_str(
+        r#"
+        flyer_thickness = 0.005
+        target_thickness = 0.01
+        impact_velocity = 150
+        end_time = 5e-6
+        particles_per_cell = 3
+        cell_sizes = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5]
+        cfl = 0.5
+        viscosity_linear = 0.2
+        "#,
+    )
+    .unwrap();
+    let r = run_study(&s, RHO, |_| Ok(gurson()), false).unwrap();
+    let mut f_max = Vec::new();
+    for l in &r.levels {
+        let fm = l.profile.porosity.iter().cloned().fold(0.0, f64::max);
+        f_max.push(fm);
+        println!(
+            "h = {:e}: final u_fs {:.1} m/s, pullback {:?}, spall {:?} MPa, D_pl {:.4e} J/m², f_max {:.3}, energy error {:.3e}",
+            l.cell_size,
+            l.signal.final_velocity,
+            l.signal.pullback_velocity,
+            l.signal.spall_strength.map(|x| x / 1e6),
+            l.ledger.plastic,
+            fm,
+            l.max_energy_error
+        );
+    }
+    let n = r.levels.len();
+    assert!(f_max.windows(2).all(|w| w[1] > w[0]), "{f_max:?}");
+    assert!(f_max[n - 1] > 0.5 && f_max[0] < 0.05, "{f_max:?}");
+    // The three finest levels spall (a pullback), with strengths of GPa order: the
+    // compacted voids need σ_m ~ (2/3) σ_y ln(1/f) to regrow (theory B.5).
+    for l in &r.levels[n - 3..] {
+        let s = l.signal.spall_strength.expect("a pullback signal");
+        assert!(s > 1e9 && s < 2e9, "{s}");
+    }
+    // Not converged: the final free-surface velocity differs by > 5 % between levels.
+    let u: Vec<f64> = r.levels.iter().map(|l| l.signal.final_velocity).collect();
+    let spread =
+        u.iter().cloned().fold(f64::MIN, f64::max) - u.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 0.05 * u[n - 1], "{u:?}");
+}
