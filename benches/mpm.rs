@@ -1,10 +1,13 @@
 //! Criterion benchmarks of the flyer-plate MPM: the finest level of the paper's mesh study
-//! (h = 62.5 µm, 720 particles, 0–5 µs), elastic and Gurson. Throughput is reported in
-//! particle-steps per second (`docs/benchmarks.md`).
+//! (h = 62.5 µm, 720 particles, 0–5 µs), elastic, Gurson and Gurson + decohesion (the
+//! bundled cases' 150 m/s). Throughput is reported in particle-steps per second
+//! (`docs/benchmarks.md`).
 
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use nalgebra::Vector3;
+use voidlab::decohesion::{BifurcationOnset, Decohering, DecohesionParameters, JumpDirection};
 use voidlab::elastic::Elastic;
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
@@ -48,7 +51,24 @@ fn mpm(c: &mut Criterion) {
         el, 207e6, 0.01,
     ))
     .expect("gurson");
-    bench_level(c, "finest_level_gurson", &gurson, 500.0);
+    bench_level(c, "finest_level_gurson", &gurson, 150.0);
+    let decohering = Decohering::new(
+        gurson,
+        DecohesionParameters {
+            normal_strength: 650e6,
+            shear_strength: 650e6,
+            opening_energy: 1e4,
+            shear_energy: 1e4,
+            effective_length: 6.25e-5 / 3.0,
+            jump_direction: JumpDirection::FixedMode,
+        },
+        BifurcationOnset {
+            use_consistent_tangent: false,
+            fixed_normal: Some(Vector3::x()),
+        },
+    )
+    .expect("decohesion");
+    bench_level(c, "finest_level_gurson_decohesion", &decohering, 150.0);
 }
 
 criterion_group!(benches, mpm);
