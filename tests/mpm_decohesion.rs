@@ -172,3 +172,51 @@ fn decohesion_cure_converges() {
     assert!(rel(&d_dec) < 0.05, "D_dec {d_dec:?}");
     assert!(rel(&u_final) < 0.05, "final u_fs {u_final:?}");
 }
+
+#[test]
+fn onset_screen_matches_check() {
+    // The per-step screen of the det-A trigger (one determinant on the fixed normal) must
+    // give the margin of the full check (theory C.6: det A(n)/det A^e), along a Gurson
+    // uniaxial-strain tension path up to and past the loss of ellipticity on e1.
+    use voidlab::decohesion::{BifurcationOnset, OnsetCriterion};
+    use voidlab::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
+    use voidlab::material::{Behaviour, TangentRequest};
+    let el = IsotropicElasticity::new(207e9, 0.3).unwrap();
+    let gtn = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(GtnParameters::gurson(
+        el, 207e6, 0.01,
+    ))
+    .unwrap();
+    let p = DecohesionParameters {
+        normal_strength: TAU,
+        shear_strength: TAU,
+        opening_energy: 1e4,
+        shear_energy: 1e4,
+        effective_length: 1e-4,
+        jump_direction: JumpDirection::FixedMode,
+    };
+    let onset = BifurcationOnset {
+        use_consistent_tangent: false,
+        fixed_normal: Some(Vector3::x()),
+    };
+    let mut state = gtn.initial_state();
+    let mut de = voidlab::tensor::Mandel::zeros();
+    de[0] = 2e-5;
+    let mut crossed = false;
+    for _ in 0..400 {
+        let u = gtn.update(&state, &de, TangentRequest::CONTINUUM).unwrap();
+        let stress = gtn.stress(&u.state);
+        let tangent = u.continuum_tangent.as_ref();
+        let full = onset.check(&el, &p, &stress, None, tangent).unwrap();
+        let screen = onset.screen(&el, &p, &stress, None, tangent).unwrap();
+        assert!(
+            (screen.margin - full.margin).abs() <= 1e-12 * full.margin.abs().max(1.0),
+            "{} vs {}",
+            screen.margin,
+            full.margin
+        );
+        assert_eq!(screen.indicator, screen.margin);
+        crossed |= full.margin <= 0.0;
+        state = u.state;
+    }
+    assert!(crossed, "the path must reach det A(e1) = 0");
+}
