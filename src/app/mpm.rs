@@ -23,6 +23,7 @@ use serde_json::Value;
 use super::build::{self, MaterialSpec};
 use super::{summary_head, AppError, CaseOutcome};
 use crate::case::check::At;
+use crate::case::material::TriggerKind;
 use crate::case::{
     self, build_checks, CaseError, Check, CheckConfig, DecohesionConfig, Kind, MaterialConfig,
     OutputConfig, TangentChoice,
@@ -79,12 +80,22 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
         if d.effective_length.is_some() {
             return Err(CaseError::key(file, "decohesion.effective_length", "is derived by the MPM from the particle size (L_e = h / particles_per_cell); remove it"));
         }
-        if d.normal.is_some() {
-            return Err(CaseError::key(
-                file,
-                "decohesion.normal",
-                "is the bar axis e1 in the 1-D MPM; remove it",
-            ));
+        match (d.trigger, d.normal) {
+            (TriggerKind::Bifurcation, Some(_)) => {
+                return Err(CaseError::key(
+                    file,
+                    "decohesion.normal",
+                    "is the bar axis e1 for the bifurcation trigger in the 1-D MPM; remove it",
+                ));
+            }
+            (TriggerKind::Prescribed, Some(n)) if n[1] != 0.0 || n[2] != 0.0 || n[0] == 0.0 => {
+                return Err(CaseError::key(
+                    file,
+                    "decohesion.normal",
+                    "must be the bar axis [1, 0, 0] in the 1-D MPM",
+                ));
+            }
+            _ => {}
         }
     }
     let spec = build::material_spec(
@@ -188,8 +199,9 @@ pub fn simulate(m: &PreparedMpm, scene: &Scene) -> Result<StudyResult, AppError>
         .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?
 }
 
-/// One row of numbers per level: the `levels` entries of summary.json plus the elastic-pulse
-/// measures `plateau_free_surface_velocity` and `arrival_time`.
+/// One row of numbers per level: the `levels` entries of summary.json, `dissipated_per_area`
+/// (plastic + decohesion) and the elastic-pulse measures `plateau_free_surface_velocity` and
+/// `arrival_time`.
 pub fn level_rows(result: &StudyResult) -> Vec<Row> {
     let Value::Array(levels) = mpm::output::levels_json(result) else {
         return Vec::new();
@@ -206,6 +218,12 @@ pub fn level_rows(result: &StudyResult) -> Vec<Row> {
                         .collect()
                 })
                 .unwrap_or_default();
+            if let (Some(p), Some(d)) = (
+                row.get("dissipated_plastic_per_area"),
+                row.get("dissipated_decohesion_per_area"),
+            ) {
+                row.insert("dissipated_per_area".into(), p + d);
+            }
             // The elastic pulse: plateau = median u_fs over the middle half of the pulse
             // duration 2 h_f/c_L after the arrival; arrival = first crossing of half the plateau.
             let tau = 2.0 * result.scene.flyer_thickness / result.wave_speed;
