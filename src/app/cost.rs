@@ -160,7 +160,7 @@ pub fn point_study(prep: &PreparedPoint) -> Result<CostStudy, AppError> {
 }
 
 /// The MPM ladder: the case's own cell sizes when it lists at least three, else h·2^−k,
-/// k = 0 … 4. Error: the case's first check on a level field (its error per level), or else
+/// k = 0 … 4. Error: the case's first two-sided check on a level field (its error per level), or else
 /// the L1 distance of the free-surface record from the finest level's, relative to its peak.
 pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
     let mut scene = m.case.scene.clone();
@@ -170,10 +170,8 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
     }
     let result = mpm::simulate(m, &scene)?;
     let rows = mpm::level_rows(&result);
-    let level_check = m
-        .checks
-        .iter()
-        .find(|c| rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
+    // Only a two-sided check against a true reference measures an error; bounds do not.
+    let level_check = m.checks.iter().find(|c| c.compare == crate::case::Compare::Equal && rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
     let (errors, reference): (Vec<f64>, String) = match level_check {
         Some(c) => {
             let one = Check {
