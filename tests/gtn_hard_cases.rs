@@ -353,3 +353,185 @@ fn hard_cases_handle_errors() {
         .update(&bad_state, &Mandel::zeros(), TangentRequest::NONE)
         .is_err());
 }
+
+/// The MPM reproducer of `docs/notes/mpm2.md` §0: Gurson q = (1, 1, 1) with Chu–Needleman
+/// nucleation, at a strongly compacted porosity (f ≈ 4.7e-6 after crush) under a tensile
+/// uniaxial-strain step. The 3×3 return map used to stall at a round-off residual.
+fn mpm_nucleation_model() -> Gtn<NoHardening, NoCoalescence, ChuNeedleman> {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        0.01,
+    );
+    p.nucleation = Some(Nucleation {
+        volume_fraction: 0.04,
+        mean_strain: 0.3,
+        deviation: 0.1,
+    });
+    Gtn::new(p).unwrap()
+}
+
+fn mpm_nucleation_state() -> GtnState {
+    GtnState {
+        stress: tensor::from_components([
+            178944277.84470457,
+            -28054705.192589752,
+            -28054705.192589752,
+            0.0,
+            0.0,
+            0.0,
+        ]),
+        plastic_strain: tensor::from_components([
+            -0.010758756641925079,
+            0.0003542105168513014,
+            0.0003542105168513014,
+            0.0,
+            0.0,
+            0.0,
+        ]),
+        matrix_plastic_strain: 0.10561419606012401,
+        porosity: 4.704274480466307e-6,
+        failed: false,
+    }
+}
+
+/// Checks one update of `b` from `s` by `de`: success, invariants, dissipation ≥ 0, and the
+/// consistent tangent against central differences where FD at h and 2h agree (smooth).
+/// Returns the FD relative error (NaN when the response is not smooth there).
+fn check_update_and_tangent<H, C, N>(b: &Gtn<H, C, N>, s: &GtnState, de: &Mandel, what: &str) -> f64
+where
+    Gtn<H, C, N>: Behaviour<State = GtnState>,
+{
+    let u = b
+        .update(s, de, TangentRequest::CONSISTENT)
+        .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+    check_state(b.parameters(), &u.state, what);
+    assert!(
+        u.plastic_dissipation >= 0.0,
+        "{what}: D = {:e}",
+        u.plastic_dissipation
+    );
+    let d = u.consistent_tangent.unwrap();
+    let fd = |h: f64| {
+        let mut m = voidlab::tensor::Mandel4::zeros();
+        for j in 0..6 {
+            let mut e = Mandel::zeros();
+            e[j] = h;
+            let sp = b
+                .update(s, &(de + e), TangentRequest::NONE)
+                .unwrap()
+                .state
+                .stress;
+            let sm = b
+                .update(s, &(de - e), TangentRequest::NONE)
+                .unwrap()
+                .state
+                .stress;
+            m.set_column(j, &((sp - sm) / (2.0 * h)));
+        }
+        m
+    };
+    let h = 1e-7 * de.norm().max(1e-4);
+    let (fd1, fd2) = (fd(h), fd(2.0 * h));
+    let scale = d.amax();
+    if (fd1 - fd2).amax() > 1e-7 * scale {
+        return f64::NAN;
+    }
+    let err = (fd1 - d).amax() / scale;
+    assert!(err <= 1e-6, "{what}: FD relative error {err:e}");
+    err
+}
+
+#[test]
+fn mpm_nucleation_reproducer_works() {
+    let b = mpm_nucleation_model();
+    let s = mpm_nucleation_state();
+    let de = tensor::from_components([2.781234862820788e-7, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let err = check_update_and_tangent(&b, &s, &de, "mpm reproducer");
+    assert!(
+        err <= 1e-6,
+        "mpm reproducer: tangent not checked (FD not smooth)"
+    );
+}
+
+/// Scales `s.stress` radially onto the yield surface of porosity `s.porosity` (bisection on Φ),
+/// so that a scanned state is a consistent start of a step.
+fn onto_surface(p: &GtnParameters, mut s: GtnState) -> GtnState {
+    let base = s.stress;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    s.stress = base * hi;
+    while yield_function(p, &s) < 0.0 {
+        hi *= 2.0;
+        s.stress = base * hi;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        s.stress = base * mid;
+        if yield_function(p, &s) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    s.stress = base * lo;
+    s
+}
+
+/// The class of the MPM failure: states around the reproducer (compacted porosity 1e-8 … 1e-4
+/// with nucleation active, several matrix strains and stress ratios, both growth updates,
+/// q1 = 1 and 1.5), stepped by increments of 1e-8 … 1e-3 in tension and compression
+/// (uniaxial, hydrostatic, and with shear). Every update must succeed with the invariants of
+/// `check_state`, non-negative dissipation, and a consistent tangent equal to central
+/// differences wherever the response is smooth. The kernel of d8db63f failed 12409 of
+/// 187000 such updates (`NotConverged`, residual at round-off).
+#[test]
+fn nucleation_near_closed_voids_scan_works() {
+    let mut checked = 0;
+    for (q1, update) in [
+        (1.0, PorosityUpdate::Exponential),
+        (1.0, PorosityUpdate::BackwardEuler),
+        (1.5, PorosityUpdate::Exponential),
+    ] {
+        let mut p = *mpm_nucleation_model().parameters();
+        p.q1 = q1;
+        p.q3 = q1 * q1;
+        p.porosity_update = update;
+        let b: Gtn<NoHardening, NoCoalescence, ChuNeedleman> = Gtn::new(p).unwrap();
+        for i in 0..=8 {
+            let f = 10f64.powf(-8.0 + 0.5 * i as f64);
+            for em in [0.0, 0.10561419606012401, 0.3] {
+                for ratio in [-0.156, 0.5] {
+                    let start = GtnState {
+                        stress: tensor::from_components([1.0, ratio, ratio, 0.0, 0.0, 0.0]),
+                        plastic_strain: Mandel::zeros(),
+                        matrix_plastic_strain: em,
+                        porosity: f,
+                        failed: false,
+                    };
+                    let s = onto_surface(&p, start);
+                    for j in 0..=10 {
+                        let m = 10f64.powf(-8.0 + 0.5 * j as f64);
+                        for dir in [
+                            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                            [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                            [1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+                            [-1.0, -1.0, -1.0, 0.0, 0.0, 0.0],
+                            [1.0, -0.5, -0.5, 0.0, 0.0, 0.3],
+                        ] {
+                            let de = tensor::from_components(dir) * m;
+                            let what = format!(
+                                "q1 {q1}, {update:?}, f {f:e}, ε_M {em}, ratio {ratio}, Δε {m:e} {dir:?}"
+                            );
+                            if check_update_and_tangent(&b, &s, &de, &what).is_finite() {
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("nucleation scan: {checked} of 8910 tangents checked against central differences");
+    // most updates are smooth enough for the finite-difference check
+    assert!(checked > 1000, "only {checked} tangents checked");
+}

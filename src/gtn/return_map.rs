@@ -44,6 +44,14 @@ const STALL_TOLERANCE: f64 = 1e-9;
 const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// Below this fraction of f_n the Newton iteration switches to ln f (strong compaction); above
 /// it Δε_v is the better-conditioned unknown and costs fewer transcendental functions.
+///
+/// The gate is also what keeps R1's relative test attainable. In ln f, Δε_v is recovered from
+/// f (and from ΔF(ε_M) with nucleation), so it carries an absolute rounding of about
+/// ε (f + |ΔF| + A |ε_M|). In a growth step, Δε_v ≪ f: for the MPM reproducer (f = 4.7e-6,
+/// Δε_v = 3.9e-13) that is a relative error of 1e-6 in Δε_v. R1 then stalls at 4e-9 of its
+/// magnitude, against a 1e-13 tolerance. That was the `NotConverged` at residual 2e-16 of the
+/// kernel of d8db63f. Below ½ f_n, |Δε_v| ≳ ½ f_n ≥ f and the recovery is exact to rounding.
+/// Nucleation acts only in tensile steps, where f ≥ f_n, so it never meets the ln f branch.
 const LOG_POROSITY_FRACTION: f64 = 0.5;
 
 /// The elastic trial state of a step.
