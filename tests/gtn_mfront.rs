@@ -15,11 +15,9 @@ use voidlab::tensor;
 
 /// Rows (exx, s11 [MPa], porosity) of an MFront reference file.
 fn load(name: &str) -> Vec<(f64, f64, f64)> {
-    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("reference/mfront")
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("reference")
         .join(name);
-    let shared = PathBuf::from("/work/shared/reference/mfront").join(name);
-    let path = if local.exists() { local } else { shared };
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
