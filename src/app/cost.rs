@@ -171,7 +171,10 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
     let result = mpm::simulate(m, &scene)?;
     let rows = mpm::level_rows(&result);
     // Only a two-sided check against a true reference measures an error; bounds do not.
-    let level_check = m.checks.iter().find(|c| c.compare == crate::case::Compare::Equal && rows.first().is_some_and(|r| r.contains_key(&c.quantity)));
+    let level_check = m.checks.iter().find(|c| {
+        c.compare == crate::case::Compare::Equal
+            && rows.first().is_some_and(|r| r.contains_key(&c.quantity))
+    });
     let (errors, reference): (Vec<f64>, String) = match level_check {
         Some(c) => {
             let one = Check {

@@ -12,6 +12,9 @@ pub trait StepProbe<B: Behaviour>: Sync {
     type Sample: Clone + std::fmt::Debug + Send + Sync;
     /// Extra tangents the probe needs from each update.
     const REQUEST: TangentRequest;
+    /// Whether [`StepProbe::indicator`] can mark an onset (then the driver keeps each step's
+    /// start state so that it can re-solve inside the step).
+    const TRACKS_ONSET: bool;
     /// Samples a converged update.
     fn sample(&self, behaviour: &B, update: &Update<B::State>) -> Self::Sample;
     /// A scalar whose sign change from positive to ≤ 0 marks an onset (None: no onset tracking).
@@ -25,6 +28,7 @@ pub struct NoProbe;
 impl<B: Behaviour> StepProbe<B> for NoProbe {
     type Sample = ();
     const REQUEST: TangentRequest = TangentRequest::NONE;
+    const TRACKS_ONSET: bool = false;
     #[inline(always)]
     fn sample(&self, _: &B, _: &Update<B::State>) {}
     #[inline(always)]
@@ -71,6 +75,7 @@ impl<B: Behaviour, const CONSISTENT: bool> StepProbe<B> for LocalizationProbe<CO
     } else {
         TangentRequest::CONTINUUM
     };
+    const TRACKS_ONSET: bool = true;
     fn sample(&self, behaviour: &B, update: &Update<B::State>) -> LocalizationSample {
         let tangent = if CONSISTENT {
             update.consistent_tangent

@@ -30,8 +30,9 @@ pub struct PointRecord<S, P> {
     pub strain: Mandel,
     /// Stress (Mandel).
     pub stress: Mandel,
-    /// The behaviour state.
-    pub state: S,
+    /// The behaviour state, kept only where a probe may need to re-solve from it (onset
+    /// tracking) and for the onset record itself.
+    pub state: Option<S>,
     /// Porosity f.
     pub porosity: f64,
     /// Matrix equivalent plastic strain ε_M.
@@ -187,7 +188,7 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
             sample,
             crack: b.crack_observables(&cur.state),
             failed: b.failed(&cur.state),
-            state: cur.state.clone(),
+            state: P::TRACKS_ONSET.then(|| cur.state.clone()),
         }
     }
 }
@@ -221,13 +222,8 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
     let mut onset = None;
     let mut stats = (0usize, 0usize);
     for (k, &t) in times.iter().enumerate() {
-        let start = Cursor {
-            time: cur.time,
-            strain: cur.strain,
-            state: cur.state.clone(),
-            ledger: cur.ledger,
-            rate: cur.rate,
-        };
+        // The start of the step is rebuilt from its record only if an onset must be located.
+        let rate_n = cur.rate;
         let sample = ctx
             .advance(&mut cur, t, 0, &mut stats)
             .map_err(|(failure, cuts)| RunError {
@@ -240,6 +236,17 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
             let previous = P::indicator(&records.last().expect("initial record").sample);
             if let (Some(g0), Some(g1)) = (previous, P::indicator(&sample)) {
                 if g0 > 0.0 && g1 <= 0.0 {
+                    let r = records.last().expect("initial record");
+                    let start = Cursor {
+                        time: r.time,
+                        strain: r.strain,
+                        state: r
+                            .state
+                            .clone()
+                            .expect("records keep their state when the probe tracks an onset"),
+                        ledger: r.ledger,
+                        rate: rate_n,
+                    };
                     onset = Some(locate_onset(&ctx, &start, t, g0, g1, k + 1, &mut stats));
                 }
             }
@@ -380,6 +387,7 @@ mod tests {
     impl StepProbe<Elastic> for Threshold {
         type Sample = f64;
         const REQUEST: TangentRequest = TangentRequest::NONE;
+        const TRACKS_ONSET: bool = true;
         fn sample(&self, _: &Elastic, u: &Update<Mandel>) -> f64 {
             1.0 - u.state[0] / self.0
         }
