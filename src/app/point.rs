@@ -253,6 +253,15 @@ pub fn collect<S, P: SampleColumns>(
             let mut j = serde_json::Map::new();
             j.insert("step".into(), json!(o.step));
             j.insert("time_bracket".into(), json_number(o.time_bracket));
+            if let Some(f) = row.get("opening_fraction") {
+                // theory C.1: m·n ≈ 1 opening (spall), m·n ≈ 0 shear band; split at 45°.
+                let kind = if *f >= std::f64::consts::FRAC_1_SQRT_2 {
+                    "opening"
+                } else {
+                    "shear"
+                };
+                j.insert("mode_kind".into(), json!(kind));
+            }
             for (k, v) in &row {
                 j.insert(k.clone(), json_number(*v));
             }
