@@ -198,6 +198,17 @@ impl CheckConfig {
         i: usize,
         known_formula: &dyn Fn(&str) -> bool,
     ) -> Result<Check, CaseError> {
+        self.build_with(file, i, known_formula, &mut TableCache::new())
+    }
+
+    /// [`CheckConfig::build`] with a cache, so that checks sharing a reference file read it once.
+    pub fn build_with(
+        &self,
+        file: &Path,
+        i: usize,
+        known_formula: &dyn Fn(&str) -> bool,
+        cache: &mut TableCache,
+    ) -> Result<Check, CaseError> {
         let key = |k: &str| format!("check[{i}].{k}");
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(CaseError::key(
@@ -266,13 +277,20 @@ impl CheckConfig {
             let path = resolve_file(file, name).ok_or_else(|| {
                 CaseError::key(file, key("csv"), format!("reference file \"{name}\" not found (looked beside the case file, in its parent folders and the working directory)"))
             })?;
-            let rows = read_table(&path).map_err(|e| {
-                CaseError::key(
-                    file,
-                    key("csv"),
-                    format!("cannot read {}: {e}", path.display()),
-                )
-            })?;
+            let rows = match cache.get(&path) {
+                Some(rows) => rows.clone(),
+                None => {
+                    let rows = read_table(&path).map_err(|e| {
+                        CaseError::key(
+                            file,
+                            key("csv"),
+                            format!("cannot read {}: {e}", path.display()),
+                        )
+                    })?;
+                    cache.insert(path.clone(), rows.clone());
+                    rows
+                }
+            };
             let width = rows.iter().map(Vec::len).min().unwrap_or(0);
             let x_column = self.x_column.unwrap_or(1);
             let y_column = self.y_column.ok_or_else(|| {
@@ -331,12 +349,16 @@ pub fn build_checks(
     checks: &[CheckConfig],
     known_formula: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<Check>, CaseError> {
+    let mut cache = TableCache::new();
     checks
         .iter()
         .enumerate()
-        .map(|(i, c)| c.build(file, i, known_formula))
+        .map(|(i, c)| c.build_with(file, i, known_formula, &mut cache))
         .collect()
 }
+
+/// Reference tables already read, by resolved path.
+pub type TableCache = std::collections::HashMap<PathBuf, Vec<Vec<f64>>>;
 
 #[cfg(test)]
 mod tests {

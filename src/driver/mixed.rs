@@ -126,10 +126,17 @@ pub fn solve_step<B: Behaviour>(
         consistent: any_unknown || extra.consistent,
         continuum: extra.continuum,
     };
-    let update = |eps: &Mandel| {
+    let update_with = |eps: &Mandel, request: TangentRequest| {
         behaviour
             .update(state, &(eps - strain_n), request)
             .map_err(StepFailure::Material)
+    };
+    let update = |eps: &Mandel| update_with(eps, request);
+    // Newton trials skip the consistent tangent unless the caller wants it at the end: most
+    // trials converge, and a tangent is then assembled only for the few that do not.
+    let trial_request = TangentRequest {
+        consistent: extra.consistent,
+        ..request
     };
     let mut current = update(&strain)?;
     if !any_unknown {
@@ -151,6 +158,9 @@ pub fn solve_step<B: Behaviour>(
                 iterations: iteration,
             });
         }
+        if current.consistent_tangent.is_none() {
+            current = update(&strain)?;
+        }
         let tangent = current
             .consistent_tangent
             .ok_or(StepFailure::SingularTangent)?;
@@ -166,7 +176,7 @@ pub fn solve_step<B: Behaviour>(
         let mut accepted = None;
         for _ in 0..10 {
             let trial = strain + alpha * delta;
-            if let Ok(u) = update(&trial) {
+            if let Ok(u) = update_with(&trial, trial_request) {
                 let rt = residual(targets, &behaviour.stress(&u.state));
                 if rt.amax() < rnorm || rt.amax() <= tol {
                     accepted = Some((trial, u, rt));

@@ -130,23 +130,34 @@ impl Table {
     }
 
     /// CSV text; floats in shortest round-trip form (ryu) so that results can be reread exactly.
+    ///
+    /// Numeric cells never need quoting, so they are written directly; the header goes through
+    /// the csv crate, which quotes a column name when it must.
     pub fn to_csv(&self) -> Result<Vec<u8>, String> {
-        let capacity = 24 * self.columns.len() * (self.rows.len() + 1);
-        let mut w = csv::Writer::from_writer(Vec::with_capacity(capacity));
+        let mut w = csv::Writer::from_writer(Vec::with_capacity(
+            22 * self.columns.len() * (self.rows.len() + 1),
+        ));
         w.write_record(&self.columns).map_err(|e| e.to_string())?;
+        let mut out = w.into_inner().map_err(|e| e.to_string())?;
         let mut buf = ryu::Buffer::new();
         for row in &self.rows {
-            for v in row {
-                match v {
-                    Some(x) if x.is_finite() => w.write_field(buf.format_finite(*x)),
-                    Some(x) => w.write_field(x.to_string()),
-                    None => w.write_field(""),
+            for (k, v) in row.iter().enumerate() {
+                if k > 0 {
+                    out.push(b',');
                 }
-                .map_err(|e| e.to_string())?;
+                match v {
+                    // Zeros are common (free shear components, absent effects): skip ryu.
+                    Some(x) if *x == 0.0 && x.is_sign_positive() => out.extend_from_slice(b"0.0"),
+                    Some(x) if x.is_finite() => {
+                        out.extend_from_slice(buf.format_finite(*x).as_bytes())
+                    }
+                    Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
+                    None => {}
+                }
             }
-            w.write_record(None::<&[u8]>).map_err(|e| e.to_string())?;
+            out.push(b'\n');
         }
-        w.into_inner().map_err(|e| e.to_string())
+        Ok(out)
     }
 
     /// Writes the table as CSV, atomically.
