@@ -176,6 +176,24 @@ pub struct BifurcationOnset {
     pub fixed_normal: Option<Vector3<f64>>,
 }
 
+impl BifurcationOnset {
+    /// The tangent the analysis runs on: continuum (default) or consistent.
+    fn analysed_tangent<'a>(
+        &self,
+        consistent: Option<&'a Mandel4>,
+        continuum: Option<&'a Mandel4>,
+    ) -> Result<&'a Mandel4, MaterialError> {
+        if self.use_consistent_tangent {
+            consistent
+        } else {
+            continuum
+        }
+        .ok_or(MaterialError::NonFinite(
+            "bulk tangent for the bifurcation check",
+        ))
+    }
+}
+
 impl OnsetCriterion for BifurcationOnset {
     fn name(&self) -> &'static str {
         "bifurcation"
@@ -197,14 +215,7 @@ impl OnsetCriterion for BifurcationOnset {
         consistent: Option<&Mandel4>,
         continuum: Option<&Mandel4>,
     ) -> Result<OnsetCheck, MaterialError> {
-        let tangent = if self.use_consistent_tangent {
-            consistent
-        } else {
-            continuum
-        }
-        .ok_or(MaterialError::NonFinite(
-            "bulk tangent for the bifurcation check",
-        ))?;
+        let tangent = self.analysed_tangent(consistent, continuum)?;
         let loc = match &self.fixed_normal {
             Some(n) => crate::bifurcation::evaluate_normal(tangent, elasticity, n),
             None => crate::bifurcation::search(tangent, elasticity),
@@ -244,17 +255,8 @@ impl OnsetCriterion for BifurcationOnset {
                 effective_traction: c.effective_traction,
             });
         };
-        let tangent = if self.use_consistent_tangent {
-            consistent
-        } else {
-            continuum
-        }
-        .ok_or(MaterialError::NonFinite(
-            "bulk tangent for the bifurcation check",
-        ))?;
-        let length = n.norm();
-        let ratio = crate::bifurcation::acoustic_tensor(tangent, &(n / length)).determinant()
-            / elasticity.acoustic_determinant();
+        let tangent = self.analysed_tangent(consistent, continuum)?;
+        let ratio = crate::bifurcation::det_ratio(tangent, elasticity, n);
         if !ratio.is_finite() {
             return Err(MaterialError::NonFinite("det A ratio"));
         }
