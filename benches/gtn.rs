@@ -7,8 +7,8 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, TangentRequest};
-use voidlab::tensor::{self, Mandel};
+use voidlab::material::{Behaviour, Tangents};
+use voidlab::tensor::{self, Mandel, Mandel4};
 
 fn steel() -> GtnParameters {
     let mut p = GtnParameters::gurson(
@@ -43,7 +43,7 @@ fn plastic_state<B: Behaviour<State = GtnState>>(b: &B) -> (GtnState, Mandel) {
     let de = tensor::from_components([2e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let mut s = b.initial_state();
     for _ in 0..10 {
-        s = b.update(&s, &de, TangentRequest::NONE).unwrap().state;
+        s = b.update(&s, &de, Tangents::NONE).unwrap().state;
     }
     (s, de)
 }
@@ -60,17 +60,19 @@ fn bench_gtn(c: &mut Criterion) {
     // the interface floor: the linear elastic behaviour behind the same `Behaviour` trait
     let elastic = voidlab::elastic::Elastic::new(*plain.elasticity());
     let zero = Mandel::zeros();
+    // caller-owned tangent storage, as a driver holds it
+    let (mut d, mut d_ep) = (Mandel4::zeros(), Mandel4::zeros());
     g.bench_function("reference: Elastic behaviour update, no tangent", |bch| {
         bch.iter(|| {
             elastic
-                .update(black_box(&zero), black_box(&small), TangentRequest::NONE)
+                .update(black_box(&zero), black_box(&small), Tangents::NONE)
                 .unwrap()
         })
     });
     g.bench_function("elastic update, no tangent", |bch| {
         bch.iter(|| {
             plain
-                .update(black_box(&virgin), black_box(&small), TangentRequest::NONE)
+                .update(black_box(&virgin), black_box(&small), Tangents::NONE)
                 .unwrap()
         })
     });
@@ -80,7 +82,7 @@ fn bench_gtn(c: &mut Criterion) {
                 .update(
                     black_box(&virgin),
                     black_box(&small),
-                    TangentRequest::CONSISTENT,
+                    Tangents::consistent(black_box(&mut d)),
                 )
                 .unwrap()
         })
@@ -90,21 +92,29 @@ fn bench_gtn(c: &mut Criterion) {
     g.bench_function("plastic update, no tangent", |bch| {
         bch.iter(|| {
             plain
-                .update(black_box(&s), black_box(&de), TangentRequest::NONE)
+                .update(black_box(&s), black_box(&de), Tangents::NONE)
                 .unwrap()
         })
     });
     g.bench_function("plastic update, consistent tangent", |bch| {
         bch.iter(|| {
             plain
-                .update(black_box(&s), black_box(&de), TangentRequest::CONSISTENT)
+                .update(
+                    black_box(&s),
+                    black_box(&de),
+                    Tangents::consistent(black_box(&mut d)),
+                )
                 .unwrap()
         })
     });
     g.bench_function("plastic update, both tangents", |bch| {
         bch.iter(|| {
             plain
-                .update(black_box(&s), black_box(&de), TangentRequest::BOTH)
+                .update(
+                    black_box(&s),
+                    black_box(&de),
+                    Tangents::both(black_box(&mut d), black_box(&mut d_ep)),
+                )
                 .unwrap()
         })
     });
@@ -117,7 +127,11 @@ fn bench_gtn(c: &mut Criterion) {
         |bch| {
             bch.iter(|| {
                 effects
-                    .update(black_box(&se), black_box(&dee), TangentRequest::CONSISTENT)
+                    .update(
+                        black_box(&se),
+                        black_box(&dee),
+                        Tangents::consistent(black_box(&mut d)),
+                    )
                     .unwrap()
             })
         },
@@ -135,7 +149,7 @@ fn bench_gtn(c: &mut Criterion) {
     g.bench_function("shock step (100 GPa trial), no tangent", |bch| {
         bch.iter(|| {
             plain
-                .update(black_box(&virgin), black_box(&shock), TangentRequest::NONE)
+                .update(black_box(&virgin), black_box(&shock), Tangents::NONE)
                 .unwrap()
         })
     });

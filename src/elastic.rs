@@ -6,7 +6,7 @@
 
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
-use crate::material::{Behaviour, TangentRequest, Update};
+use crate::material::{Behaviour, Tangents, Update};
 use crate::tensor::Mandel;
 
 /// Linear elastic behaviour; its state is the stress alone.
@@ -42,19 +42,17 @@ impl Behaviour for Elastic {
         &self,
         state: &Mandel,
         strain_increment: &Mandel,
-        request: TangentRequest,
+        mut tangents: Tangents<'_>,
     ) -> Result<Update<Mandel>, MaterialError> {
         if !strain_increment.iter().all(|v| v.is_finite()) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
-        let c = self.elasticity.stiffness();
-        Ok(Update {
-            state: state + c * strain_increment,
-            consistent_tangent: request.consistent.then_some(c),
-            continuum_tangent: request.continuum.then_some(c),
-            plastic_dissipation: 0.0,
-            decohesion_dissipation: 0.0,
-        })
+        if tangents.consistent.is_some() || tangents.continuum.is_some() {
+            tangents.fill(&self.elasticity.stiffness());
+        }
+        Ok(Update::elastic(
+            state + self.elasticity.stress(strain_increment),
+        ))
     }
 
     fn stress(&self, state: &Mandel) -> Mandel {
@@ -65,35 +63,33 @@ impl Behaviour for Elastic {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor;
+    use crate::tensor::{self, Mandel4};
     use approx::assert_relative_eq;
 
     #[test]
     fn update_works() {
         let m = Elastic::new(IsotropicElasticity::new(200e9, 0.3).unwrap());
         let de = tensor::from_components([1e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let (mut c, mut d) = (Mandel4::zeros(), Mandel4::zeros());
         let u = m
-            .update(&m.initial_state(), &de, TangentRequest::BOTH)
+            .update(&m.initial_state(), &de, Tangents::both(&mut c, &mut d))
             .unwrap();
         assert_relative_eq!(
             u.state[0],
             m.elasticity.p_wave() * 1e-3,
             max_relative = 1e-14
         );
-        assert_relative_eq!(u.consistent_tangent.unwrap(), m.elasticity.stiffness());
+        assert_relative_eq!(c, m.elasticity.stiffness());
+        assert_relative_eq!(d, m.elasticity.stiffness());
         assert_eq!(u.plastic_dissipation, 0.0);
-        let none = m
-            .update(&m.initial_state(), &de, TangentRequest::NONE)
-            .unwrap();
-        assert!(none.consistent_tangent.is_none() && none.continuum_tangent.is_none());
+        let none = m.update(&m.initial_state(), &de, Tangents::NONE).unwrap();
+        assert_eq!(none.state, u.state);
     }
 
     #[test]
     fn update_handles_errors() {
         let m = Elastic::new(IsotropicElasticity::new(200e9, 0.3).unwrap());
         let de = tensor::from_components([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        assert!(m
-            .update(&m.initial_state(), &de, TangentRequest::NONE)
-            .is_err());
+        assert!(m.update(&m.initial_state(), &de, Tangents::NONE).is_err());
     }
 }

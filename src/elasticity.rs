@@ -13,6 +13,9 @@ use crate::tensor::{self, Mandel, Mandel4};
 pub struct IsotropicElasticity {
     young: f64,
     poisson: f64,
+    // derived moduli, kept so the hot loops (stress of a strain, the GTN trial) divide nothing
+    bulk: f64,
+    shear: f64,
 }
 
 impl IsotropicElasticity {
@@ -20,35 +23,46 @@ impl IsotropicElasticity {
     pub fn new(young: f64, poisson: f64) -> Result<Self, ParameterError> {
         check_range("young", young, 0.0, false, f64::INFINITY, false)?;
         check_range("poisson", poisson, -1.0, false, 0.5, false)?;
-        Ok(Self { young, poisson })
+        Ok(Self {
+            young,
+            poisson,
+            bulk: young / (3.0 * (1.0 - 2.0 * poisson)),
+            shear: young / (2.0 * (1.0 + poisson)),
+        })
     }
 
     /// Young's modulus E (Pa).
+    #[inline]
     pub fn young(&self) -> f64 {
         self.young
     }
 
     /// Poisson's ratio ν.
+    #[inline]
     pub fn poisson(&self) -> f64 {
         self.poisson
     }
 
     /// Bulk modulus `K = E/(3(1−2ν))`.
+    #[inline]
     pub fn bulk(&self) -> f64 {
-        self.young / (3.0 * (1.0 - 2.0 * self.poisson))
+        self.bulk
     }
 
     /// Shear modulus `G = E/(2(1+ν))`.
+    #[inline]
     pub fn shear(&self) -> f64 {
-        self.young / (2.0 * (1.0 + self.poisson))
+        self.shear
     }
 
     /// Lamé's first parameter `λ = K − 2G/3`.
+    #[inline]
     pub fn lame(&self) -> f64 {
         self.bulk() - 2.0 * self.shear() / 3.0
     }
 
     /// Constrained (P-wave) modulus `M = λ + 2G = K + 4G/3`.
+    #[inline]
     pub fn p_wave(&self) -> f64 {
         self.lame() + 2.0 * self.shear()
     }
@@ -60,17 +74,20 @@ impl IsotropicElasticity {
     }
 
     /// Stress of a strain: `σ = λ tr(ε) I + 2G ε`.
+    #[inline]
     pub fn stress(&self, strain: &Mandel) -> Mandel {
         self.lame() * tensor::trace(strain) * tensor::identity() + 2.0 * self.shear() * strain
     }
 
     /// Elastic strain of a stress: `ε = tr(σ)/(9K) I + dev(σ)/(2G)`.
+    #[inline]
     pub fn strain(&self, stress: &Mandel) -> Mandel {
         tensor::trace(stress) / (9.0 * self.bulk()) * tensor::identity()
             + tensor::deviator(stress) / (2.0 * self.shear())
     }
 
     /// Stored elastic energy density of a stress: `½ σ : C⁻¹ : σ = (tr σ)²/(18K) + s:s/(4G)`.
+    #[inline]
     pub fn stored_energy(&self, stress: &Mandel) -> f64 {
         let tr = tensor::trace(stress);
         let s = tensor::deviator(stress);

@@ -9,7 +9,7 @@ use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
 use crate::tensor::{Mandel, Mandel4};
 
-/// Which tangents the caller needs from an update. Computing none is the cheapest.
+/// Which tangents a caller needs (the flags of a [`Tangents`]). Computing none is the cheapest.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct TangentRequest {
     /// The consistent (algorithmic) tangent `dσ_{n+1}/dε_{n+1}` (theory A.6).
@@ -41,19 +41,144 @@ impl TangentRequest {
     };
 }
 
-/// Result of one constitutive update.
+/// Caller-owned storage for the tangents an update is asked for.
+///
+/// A caller requests a tangent by lending its storage; the behaviour writes `dσ/dε` there and
+/// leaves absent slots alone. MFront's behaviours write the driver's `Dt` the same way. An
+/// update asked for no tangent therefore moves no 6×6 matrix: the [`Update`] it returns
+/// holds only the state and the dissipation (136 bytes for GTN, against 728 when the update
+/// returned two optional tangents by value, which cost a quarter of an elastic GTN update).
+///
+/// ```text
+/// consistent: dσ_{n+1}/dε_{n+1} (theory A.6)     continuum: D_ep at the end of the step (A.7)
+/// ```
+#[derive(Debug, Default)]
+pub struct Tangents<'a> {
+    /// Where the consistent (algorithmic) tangent goes, if requested.
+    pub consistent: Option<&'a mut Mandel4>,
+    /// Where the continuum (rate) tangent goes, if requested.
+    pub continuum: Option<&'a mut Mandel4>,
+}
+
+impl<'a> Tangents<'a> {
+    /// No tangent (explicit dynamics, finite-difference probes).
+    pub const NONE: Self = Self {
+        consistent: None,
+        continuum: None,
+    };
+
+    /// The consistent tangent only, into `d` (implicit drivers).
+    pub fn consistent(d: &'a mut Mandel4) -> Self {
+        Self {
+            consistent: Some(d),
+            continuum: None,
+        }
+    }
+
+    /// The continuum tangent only, into `d` (bifurcation checks in explicit dynamics).
+    pub fn continuum(d: &'a mut Mandel4) -> Self {
+        Self {
+            consistent: None,
+            continuum: Some(d),
+        }
+    }
+
+    /// Both tangents.
+    pub fn both(consistent: &'a mut Mandel4, continuum: &'a mut Mandel4) -> Self {
+        Self {
+            consistent: Some(consistent),
+            continuum: Some(continuum),
+        }
+    }
+
+    /// Which slots are present.
+    pub fn request(&self) -> TangentRequest {
+        TangentRequest {
+            consistent: self.consistent.is_some(),
+            continuum: self.continuum.is_some(),
+        }
+    }
+
+    /// A shorter-lived view of the same slots (to pass them on to an inner behaviour).
+    pub fn reborrow(&mut self) -> Tangents<'_> {
+        Tangents {
+            consistent: self.consistent.as_deref_mut(),
+            continuum: self.continuum.as_deref_mut(),
+        }
+    }
+
+    /// Writes `d` into every requested slot: for a step whose two tangents coincide
+    /// (elastic, failed, closed crack).
+    #[inline]
+    pub fn fill(&mut self, d: &Mandel4) {
+        if let Some(c) = self.consistent.as_deref_mut() {
+            *c = *d;
+        }
+        if let Some(c) = self.continuum.as_deref_mut() {
+            *c = *d;
+        }
+    }
+}
+
+/// Owned tangents, for callers that keep them past the update (drivers, wrappers whose
+/// criteria read the inner behaviour's tangent).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TangentStore {
+    /// The consistent tangent, when it was requested.
+    pub consistent: Option<Mandel4>,
+    /// The continuum tangent, when it was requested.
+    pub continuum: Option<Mandel4>,
+}
+
+impl TangentStore {
+    /// Lends the slots `request` asks for (keeping their storage between calls) and drops
+    /// the others, so the store holds exactly what the next update writes.
+    pub fn slots(&mut self, request: TangentRequest) -> Tangents<'_> {
+        fn slot(s: &mut Option<Mandel4>, wanted: bool) -> Option<&mut Mandel4> {
+            if wanted {
+                Some(s.get_or_insert_with(Mandel4::zeros))
+            } else {
+                *s = None;
+                None
+            }
+        }
+        Tangents {
+            consistent: slot(&mut self.consistent, request.consistent),
+            continuum: slot(&mut self.continuum, request.continuum),
+        }
+    }
+
+    /// Hands `tangents` the tangents it asks for that this store holds.
+    pub fn copy_to(&self, tangents: &mut Tangents<'_>) {
+        if let (Some(d), Some(c)) = (tangents.consistent.as_deref_mut(), &self.consistent) {
+            *d = *c;
+        }
+        if let (Some(d), Some(c)) = (tangents.continuum.as_deref_mut(), &self.continuum) {
+            *d = *c;
+        }
+    }
+}
+
+/// Result of one constitutive update (the tangents go to the caller's [`Tangents`]).
 #[derive(Debug, Clone)]
 pub struct Update<S> {
     /// State at the end of the step (holds the stress).
     pub state: S,
-    /// `dσ_{n+1}/dε_{n+1}`, when requested.
-    pub consistent_tangent: Option<Mandel4>,
-    /// The rate tangent at the end of the step, when requested.
-    pub continuum_tangent: Option<Mandel4>,
     /// Plastic dissipation increment per unit volume, `σ_{n+1} : Δε_p` (J/m³).
     pub plastic_dissipation: f64,
     /// Decohesion dissipation increment per unit volume, `τ · Δ[u] / L_e` (J/m³).
     pub decohesion_dissipation: f64,
+}
+
+impl<S> Update<S> {
+    /// A step that dissipates nothing.
+    pub fn elastic(state: S) -> Self {
+        Self {
+            state,
+            plastic_dissipation: 0.0,
+            decohesion_dissipation: 0.0,
+        }
+    }
 }
 
 /// What a decohesion behaviour reports about its crack.
@@ -85,12 +210,12 @@ pub trait Behaviour: Send + Sync {
     /// The virgin state (zero stress).
     fn initial_state(&self) -> Self::State;
 
-    /// Integrates one strain increment from `state`.
+    /// Integrates one strain increment from `state`, writing the tangents `tangents` asks for.
     fn update(
         &self,
         state: &Self::State,
         strain_increment: &Mandel,
-        request: TangentRequest,
+        tangents: Tangents<'_>,
     ) -> Result<Update<Self::State>, MaterialError>;
 
     /// Stress held by a state.
@@ -136,4 +261,43 @@ pub trait BehaviourVisitor {
     type Output;
     /// Called once with the concrete behaviour.
     fn visit<B: Behaviour + Clone + 'static>(self, behaviour: B) -> Self::Output;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tangents_works() {
+        let (mut a, mut b) = (Mandel4::zeros(), Mandel4::zeros());
+        let mut t = Tangents::both(&mut a, &mut b);
+        assert_eq!(t.request(), TangentRequest::BOTH);
+        assert_eq!(t.reborrow().request(), TangentRequest::BOTH);
+        t.fill(&Mandel4::identity());
+        assert_eq!((a, b), (Mandel4::identity(), Mandel4::identity()));
+        assert_eq!(Tangents::NONE.request(), TangentRequest::NONE);
+        assert_eq!(
+            Tangents::continuum(&mut a).request(),
+            TangentRequest::CONTINUUM
+        );
+        // a store lends exactly the requested slots, keeps their storage, drops the rest
+        let mut store = TangentStore::default();
+        store.slots(TangentRequest::BOTH).fill(&Mandel4::identity());
+        assert_eq!(store.consistent, Some(Mandel4::identity()));
+        assert_eq!(
+            store.slots(TangentRequest::CONSISTENT).request(),
+            TangentRequest::CONSISTENT
+        );
+        assert_eq!(store.consistent, Some(Mandel4::identity()));
+        assert!(store.continuum.is_none());
+        // and copies only what the receiver asks for
+        let mut c = Mandel4::zeros();
+        store.copy_to(&mut Tangents::consistent(&mut c));
+        assert_eq!(c, Mandel4::identity());
+        let mut d = Mandel4::zeros();
+        store.copy_to(&mut Tangents::continuum(&mut d));
+        assert_eq!(d, Mandel4::zeros());
+        // the update that carries no tangent is small
+        assert!(std::mem::size_of::<Update<[f64; 14]>>() <= 128);
+    }
 }

@@ -30,6 +30,7 @@ pub const MANDEL_WEIGHTS: [f64; 6] = [1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2];
 pub const COMPONENT_NAMES: [&str; 6] = ["11", "22", "33", "23", "13", "12"];
 
 /// Mandel slot of the tensor component (i, j) (zero-based, either order).
+#[inline]
 pub fn slot(i: usize, j: usize) -> usize {
     match (i.min(j), i.max(j)) {
         (0, 0) => 0,
@@ -47,85 +48,101 @@ pub fn slot(i: usize, j: usize) -> usize {
 /// ```text
 /// a_M = [a11, a22, a33, √2 a23, √2 a13, √2 a12]
 /// ```
+#[inline]
 pub fn from_components(c: [f64; 6]) -> Mandel {
     Mandel::new(c[0], c[1], c[2], SQRT2 * c[3], SQRT2 * c[4], SQRT2 * c[5])
 }
 
 /// Tensor components `[a11, a22, a33, a23, a13, a12]` of a Mandel vector.
+#[inline]
 pub fn to_components(a: &Mandel) -> [f64; 6] {
     [a[0], a[1], a[2], a[3] / SQRT2, a[4] / SQRT2, a[5] / SQRT2]
 }
 
 /// Tensor component `a_ij` of a Mandel vector.
+#[inline]
 pub fn component(a: &Mandel, i: usize, j: usize) -> f64 {
     let s = slot(i, j);
     a[s] / MANDEL_WEIGHTS[s]
 }
 
 /// The second-order identity `I`, `I_M = [1, 1, 1, 0, 0, 0]`.
+#[inline]
 pub fn identity() -> Mandel {
     Mandel::new(1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
 }
 
 /// Trace `tr a = a11 + a22 + a33`.
+#[inline]
 pub fn trace(a: &Mandel) -> f64 {
     a[0] + a[1] + a[2]
 }
 
 /// Mean (hydrostatic) part `tr a / 3`; for a stress, the mean stress `σ_m`, positive in tension.
+#[inline]
 pub fn mean(a: &Mandel) -> f64 {
     trace(a) / 3.0
 }
 
 /// Deviator `dev a = a − (tr a / 3) I`.
+#[inline]
 pub fn deviator(a: &Mandel) -> Mandel {
     let m = mean(a);
     Mandel::new(a[0] - m, a[1] - m, a[2] - m, a[3], a[4], a[5])
 }
 
 /// Double contraction `a : b`.
+#[inline]
 pub fn double_dot(a: &Mandel, b: &Mandel) -> f64 {
     a.dot(b)
 }
 
 /// Frobenius norm `|a| = sqrt(a : a)`.
+#[inline]
 pub fn norm(a: &Mandel) -> f64 {
     a.norm()
 }
 
 /// Von Mises equivalent `q = sqrt(3/2 s : s)` with `s = dev a`.
+#[inline]
 pub fn von_mises(a: &Mandel) -> f64 {
     (1.5 * deviator(a).norm_squared()).sqrt()
 }
 
 /// Dyadic product `a ⊗ b` (fourth order): `(a ⊗ b) : c = a (b : c)`.
+#[inline]
 pub fn dyad(a: &Mandel, b: &Mandel) -> Mandel4 {
     a * b.transpose()
 }
 
 /// Symmetric fourth-order identity `I_s` (the 6×6 identity in Mandel form).
+#[inline]
 pub fn identity4() -> Mandel4 {
     Mandel4::identity()
 }
 
 /// Volumetric projector `P_vol = (1/3) I ⊗ I`.
+#[inline]
 pub fn volumetric_projector() -> Mandel4 {
     let i = identity();
     dyad(&i, &i) / 3.0
 }
 
 /// Deviatoric projector `P_dev = I_s − (1/3) I ⊗ I`.
+#[inline]
 pub fn deviatoric_projector() -> Mandel4 {
     identity4() - volumetric_projector()
 }
 
 /// Full 3×3 matrix of a Mandel vector.
+#[inline]
 pub fn to_matrix3(a: &Mandel) -> Matrix3<f64> {
     let c = to_components(a);
     Matrix3::new(c[0], c[5], c[4], c[5], c[1], c[3], c[4], c[3], c[2])
 }
 
 /// Mandel vector of the symmetric part of a 3×3 matrix.
+#[inline]
 pub fn from_matrix3(m: &Matrix3<f64>) -> Mandel {
     let s = 0.5 * (m + m.transpose());
     from_components([
@@ -139,11 +156,13 @@ pub fn from_matrix3(m: &Matrix3<f64>) -> Mandel {
 }
 
 /// Symmetrised dyad of two vectors, `sym(a ⊗ b) = (a ⊗ b + b ⊗ a)/2`, as a Mandel vector.
+#[inline]
 pub fn sym_dyad(a: &Vector3<f64>, b: &Vector3<f64>) -> Mandel {
     from_matrix3(&(a * b.transpose()))
 }
 
 /// Traction `t = σ · n` of a symmetric tensor on the plane with normal `n`.
+#[inline]
 pub fn traction(a: &Mandel, n: &Vector3<f64>) -> Vector3<f64> {
     to_matrix3(a) * n
 }

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use voidlab::bifurcation::search;
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::{Gtn, GtnParameters};
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, TangentRequest, TangentStore};
 use voidlab::tensor::Mandel;
 
 /// Semi-analytic onset strain (rate-form integration, tests/bifurcation_gtn.rs).
@@ -32,12 +32,15 @@ fn onset(step: f64, consistent: bool) -> (f64, f64, f64) {
         TangentRequest::CONTINUUM
     };
     let mut previous = (0.0, 1.0);
+    let mut tangents = TangentStore::default();
     for k in 1..=(0.006 / step) as usize {
-        let update = model.update(&state, &increment, request).unwrap();
+        let update = model
+            .update(&state, &increment, tangents.slots(request))
+            .unwrap();
         let tangent = if consistent {
-            update.consistent_tangent
+            tangents.consistent
         } else {
-            update.continuum_tangent
+            tangents.continuum
         };
         let loc = search(&tangent.unwrap(), &el);
         let e = k as f64 * step;

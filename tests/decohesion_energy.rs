@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use voidlab::decohesion::{Decohering, DecohesionParameters, JumpDirection, PrescribedOnset};
 use voidlab::elastic::Elastic;
 use voidlab::elasticity::IsotropicElasticity;
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, Tangents};
 use voidlab::tensor::{self, Mandel};
 
 /// Steel of the theory examples (E = 207 GPa, ν = 0.3).
@@ -74,7 +74,7 @@ fn pull<B: Behaviour>(b: &B, direction: &Mandel, end: f64, steps: usize) -> Run 
     };
     for _ in 0..steps {
         let old = b.stress(&state);
-        let u = b.update(&state, &de, TangentRequest::NONE).unwrap();
+        let u = b.update(&state, &de, Tangents::NONE).unwrap();
         state = u.state;
         let new = b.stress(&state);
         strain += de;
@@ -110,7 +110,7 @@ fn follow<B: Behaviour>(b: &B, knots: &[Mandel], steps: usize) -> Run {
         let de = (knot - strain) / steps as f64;
         for _ in 0..steps {
             let old = b.stress(&state);
-            let u = b.update(&state, &de, TangentRequest::NONE).unwrap();
+            let u = b.update(&state, &de, Tangents::NONE).unwrap();
             state = u.state;
             let new = b.stress(&state);
             strain += de;

@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use voidlab::decohesion::{BifurcationOnset, Decohering, DecohesionParameters, JumpDirection};
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, Tangents};
 use voidlab::tensor::{self, Mandel};
 
 type Bulk = Gtn<NoHardening, NoCoalescence, NoNucleation>;
@@ -76,7 +76,7 @@ fn pull(b: &Decohering<Bulk, BifurcationOnset>, end: f64, steps: usize) -> Run {
     };
     for k in 0..steps {
         let old: Mandel = state.stress;
-        let u = b.update(&state, &de, TangentRequest::NONE).unwrap();
+        let u = b.update(&state, &de, Tangents::NONE).unwrap();
         let had_crack = state.crack.is_some();
         state = u.state;
         let new = state.stress;

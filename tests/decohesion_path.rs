@@ -15,7 +15,7 @@ use voidlab::decohesion::{
 use voidlab::elastic::Elastic;
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::error::MaterialError;
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{self, Mandel, Mandel4};
 
 type Point = Decohering<Elastic, PrescribedOnset>;
@@ -61,7 +61,7 @@ fn follow(
     for knot in knots {
         let de = (knot - *strain) / steps as f64;
         for _ in 0..steps {
-            let u = b.update(state, &de, TangentRequest::NONE).unwrap();
+            let u = b.update(state, &de, Tangents::NONE).unwrap();
             *state = u.state;
             *strain += de;
             assert!(state.stress.iter().all(|v| v.is_finite()));
@@ -233,7 +233,7 @@ fn snap_back_is_refused_with_the_limit() {
     let limit_i = 2.0 * el.p_wave() * 2.5e4 / 25e16;
     let b = point(0.06, JumpDirection::FixedMode, Vector3::x());
     let de = e([4e-3, 0., 0., 0., 0., 0.]);
-    match b.update(&b.initial_state(), &de, TangentRequest::NONE) {
+    match b.update(&b.initial_state(), &de, Tangents::NONE) {
         Err(MaterialError::SnapBack {
             limit,
             limit_value,
@@ -247,13 +247,13 @@ fn snap_back_is_refused_with_the_limit() {
     }
     // Below the limit the same step integrates.
     assert!(point(0.05, JumpDirection::FixedMode, Vector3::x())
-        .update(&b.initial_state(), &de, TangentRequest::NONE)
+        .update(&b.initial_state(), &de, Tangents::NONE)
         .is_ok());
     // Mode II (simple shear): L_e above 2 G G_II/τ_t0² (1.59 cm here).
     let limit_ii = 2.0 * el.shear() * 2.5e4 / 25e16;
     let b = point(0.02, JumpDirection::FixedMode, Vector3::x());
     let de = e([0., 0., 0., 0., 0., 4e-3]);
-    match b.update(&b.initial_state(), &de, TangentRequest::NONE) {
+    match b.update(&b.initial_state(), &de, Tangents::NONE) {
         Err(MaterialError::SnapBack {
             limit, limit_value, ..
         }) => {
@@ -278,12 +278,12 @@ fn fd_tangent(b: &Point, state: &DecoheringState<Mandel>, de: &Mandel) -> Mandel
         let mut h = Mandel::zeros();
         h[k] = 1e-9;
         let p = b
-            .update(state, &(de + h), TangentRequest::NONE)
+            .update(state, &(de + h), Tangents::NONE)
             .unwrap()
             .state
             .stress;
         let q = b
-            .update(state, &(de - h), TangentRequest::NONE)
+            .update(state, &(de - h), Tangents::NONE)
             .unwrap()
             .state
             .stress;
@@ -305,8 +305,10 @@ fn consistent_tangent_matches_finite_differences() {
         follow(&b, &mut state, &mut strain, &[2.5e-3 * dir], 50);
         assert!(state.crack.is_some() && !b.failed(&state));
         for (label, de) in [("decohering", 1e-5 * dir), ("unloading", -1e-5 * dir)] {
-            let u = b.update(&state, &de, TangentRequest::CONSISTENT).unwrap();
-            let d = u.consistent_tangent.unwrap();
+            let mut t_u = TangentStore::default();
+            b.update(&state, &de, t_u.slots(TangentRequest::CONSISTENT))
+                .unwrap();
+            let d = t_u.consistent.unwrap();
             let fd = fd_tangent(&b, &state, &de);
             assert!(
                 (d - fd).norm() <= 1e-5 * steel().young(),
@@ -319,11 +321,8 @@ fn consistent_tangent_matches_finite_differences() {
         follow(&b, &mut state, &mut strain, &[0.05 * dir], 100);
         assert!(b.failed(&state));
         let de = 1e-5 * dir;
-        let d = b
-            .update(&state, &de, TangentRequest::CONSISTENT)
-            .unwrap()
-            .consistent_tangent
-            .unwrap();
+        let mut d = Mandel4::zeros();
+        b.update(&state, &de, Tangents::consistent(&mut d)).unwrap();
         let fd = fd_tangent(&b, &state, &de);
         assert!(
             (d - fd).norm() <= 1e-5 * steel().young(),

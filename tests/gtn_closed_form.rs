@@ -8,7 +8,7 @@
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::closed_form::*;
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{self, Mandel};
 
 const BAR: f64 = 1e5;
@@ -33,7 +33,7 @@ fn hydrostatic_run(b: &Plain, ev: f64, n: usize) -> Vec<GtnState> {
     let mut s = b.initial_state();
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
-        s = b.update(&s, &de, TangentRequest::NONE).unwrap().state;
+        s = b.update(&s, &de, Tangents::NONE).unwrap().state;
         out.push(s);
     }
     out
@@ -56,7 +56,7 @@ fn hydrostatic_limit_works() {
             .update(
                 &b.initial_state(),
                 &(tensor::identity() * (0.999 * lim / k / 3.0)),
-                TangentRequest::NONE,
+                Tangents::NONE,
             )
             .unwrap()
             .state;
@@ -65,7 +65,7 @@ fn hydrostatic_limit_works() {
             .update(
                 &b.initial_state(),
                 &(tensor::identity() * (1.01 * lim / k / 3.0)),
-                TangentRequest::NONE,
+                Tangents::NONE,
             )
             .unwrap()
             .state;
@@ -79,7 +79,7 @@ fn hydrostatic_limit_works() {
             .update(
                 &b.initial_state(),
                 &(tensor::identity() * (-1.01 * lim / k / 3.0)),
-                TangentRequest::NONE,
+                Tangents::NONE,
             )
             .unwrap()
             .state;
@@ -168,7 +168,7 @@ fn pure_shear_plateau_works() {
         let de = tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 2e-4]);
         let mut s = b.initial_state();
         for i in 0..50 {
-            s = b.update(&s, &de, TangentRequest::NONE).unwrap().state;
+            s = b.update(&s, &de, Tangents::NONE).unwrap().state;
             if i > 10 {
                 assert!((tensor::component(&s.stress, 0, 1) - tau).abs() <= 1e-12 * tau);
             }
@@ -206,7 +206,7 @@ fn von_mises_limit_works() {
                 self.0
                     .iter()
                     .map(|de| {
-                        s = b.update(&s, de, TangentRequest::NONE).unwrap().state;
+                        s = b.update(&s, de, Tangents::NONE).unwrap().state;
                         (b.stress(&s), b.matrix_plastic_strain(&s), b.porosity(&s))
                     })
                     .collect::<Vec<_>>()
@@ -251,22 +251,26 @@ fn frame_invariance_works() {
     let pre = tensor::from_components([4e-3, 1e-3, -1e-3, 5e-4, 0.0, 1e-3]);
     let de = tensor::from_components([2e-3, 5e-4, 1e-3, -3e-4, 2e-4, 0.0]);
     let s = b
-        .update(&b.initial_state(), &pre, TangentRequest::NONE)
+        .update(&b.initial_state(), &pre, Tangents::NONE)
         .unwrap()
         .state;
     let mut s_rot = s;
     s_rot.stress = qr * s.stress;
     s_rot.plastic_strain = qr * s.plastic_strain;
-    let u = b.update(&s, &de, TangentRequest::BOTH).unwrap();
-    let ur = b.update(&s_rot, &(qr * de), TangentRequest::BOTH).unwrap();
+    let mut t_u = TangentStore::default();
+    let u = b.update(&s, &de, t_u.slots(TangentRequest::BOTH)).unwrap();
+    let mut t_ur = TangentStore::default();
+    let ur = b
+        .update(&s_rot, &(qr * de), t_ur.slots(TangentRequest::BOTH))
+        .unwrap();
     let scale = u.state.stress.amax();
     assert!((ur.state.stress - qr * u.state.stress).amax() <= 1e-12 * scale);
     assert!((ur.state.porosity - u.state.porosity).abs() <= 1e-14);
-    let d = u.consistent_tangent.unwrap();
-    let dr = ur.consistent_tangent.unwrap();
+    let d = t_u.consistent.unwrap();
+    let dr = t_ur.consistent.unwrap();
     assert!((dr - qr * d * qr.transpose()).amax() <= 1e-11 * d.amax());
-    let d = u.continuum_tangent.unwrap();
-    let dr = ur.continuum_tangent.unwrap();
+    let d = t_u.continuum.unwrap();
+    let dr = t_ur.continuum.unwrap();
     assert!((dr - qr * d * qr.transpose()).amax() <= 1e-11 * d.amax());
 }
 
@@ -280,9 +284,12 @@ fn uniaxial_stress_run<B: Behaviour>(b: &B, strain: f64, steps: usize) -> B::Sta
         let mut ok = false;
         for _ in 0..30 {
             let de = tensor::from_components([d11, lateral, lateral, 0.0, 0.0, 0.0]);
-            let u = b.update(&s, &de, TangentRequest::CONSISTENT).unwrap();
+            let mut t_u = TangentStore::default();
+            let u = b
+                .update(&s, &de, t_u.slots(TangentRequest::CONSISTENT))
+                .unwrap();
             let sig = b.stress(&u.state);
-            let d = u.consistent_tangent.unwrap();
+            let d = t_u.consistent.unwrap();
             let r = sig[1];
             if r.abs() <= 1e-9 * b.stress_scale() {
                 s = u.state;

@@ -9,7 +9,7 @@
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::closed_form::{hydrostatic_limit_stress, hydrostatic_path};
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest};
+use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{self, Mandel};
 
 fn steel() -> GtnParameters {
@@ -65,12 +65,10 @@ impl BehaviourVisitor for Run {
         let mut s = b.initial_state();
         let mut out = Vec::new();
         for de in &self.0 {
-            let u = b.update(&s, de, TangentRequest::BOTH).unwrap();
+            let mut t_u = TangentStore::default();
+            let u = b.update(&s, de, t_u.slots(TangentRequest::BOTH)).unwrap();
             assert!(u.plastic_dissipation.is_finite());
-            for d in [u.consistent_tangent, u.continuum_tangent]
-                .into_iter()
-                .flatten()
-            {
+            for d in [t_u.consistent, t_u.continuum].into_iter().flatten() {
                 assert!(d.iter().all(|v| v.is_finite()));
             }
             s = u.state;
@@ -183,7 +181,8 @@ fn coalescence_to_failure_and_beyond_works() {
             let mut s = b.initial_state();
             let mut out = Vec::new();
             for de in &self.0 {
-                let u = b.update(&s, de, TangentRequest::BOTH).unwrap();
+                let mut t_u = TangentStore::default();
+                let u = b.update(&s, de, t_u.slots(TangentRequest::BOTH)).unwrap();
                 s = u.state;
                 out.push((
                     GtnState {
@@ -249,15 +248,16 @@ fn coalescence_to_failure_and_beyond_works() {
         porosity: f_fail,
         ..b.initial_state()
     };
+    let mut t_u = TangentStore::default();
     let u = b
         .update(
             &failed,
             &tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 0.01]),
-            TangentRequest::BOTH,
+            t_u.slots(TangentRequest::BOTH),
         )
         .unwrap();
     assert_eq!(u.state.stress, Mandel::zeros());
-    assert_eq!(u.consistent_tangent.unwrap(), nalgebra::Matrix6::zeros());
+    assert_eq!(t_u.consistent.unwrap(), nalgebra::Matrix6::zeros());
 }
 
 #[test]
@@ -340,17 +340,18 @@ fn hard_cases_handle_errors() {
     let s = b.initial_state();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let de = tensor::from_components([bad, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        assert!(b.update(&s, &de, TangentRequest::BOTH).is_err());
+        let mut t = TangentStore::default();
+        assert!(b.update(&s, &de, t.slots(TangentRequest::BOTH)).is_err());
     }
     let mut bad_state = s;
     bad_state.stress[2] = f64::NAN;
     assert!(b
-        .update(&bad_state, &Mandel::zeros(), TangentRequest::NONE)
+        .update(&bad_state, &Mandel::zeros(), Tangents::NONE)
         .is_err());
     let mut bad_state = s;
     bad_state.porosity = -0.1;
     assert!(b
-        .update(&bad_state, &Mandel::zeros(), TangentRequest::NONE)
+        .update(&bad_state, &Mandel::zeros(), Tangents::NONE)
         .is_err());
 }
 
@@ -402,8 +403,9 @@ fn check_update_and_tangent<H, C, N>(b: &Gtn<H, C, N>, s: &GtnState, de: &Mandel
 where
     Gtn<H, C, N>: Behaviour<State = GtnState>,
 {
+    let mut t_u = TangentStore::default();
     let u = b
-        .update(s, de, TangentRequest::CONSISTENT)
+        .update(s, de, t_u.slots(TangentRequest::CONSISTENT))
         .unwrap_or_else(|e| panic!("{what}: {e:?}"));
     check_state(b.parameters(), &u.state, what);
     assert!(
@@ -411,22 +413,14 @@ where
         "{what}: D = {:e}",
         u.plastic_dissipation
     );
-    let d = u.consistent_tangent.unwrap();
+    let d = t_u.consistent.unwrap();
     let fd = |h: f64| {
         let mut m = voidlab::tensor::Mandel4::zeros();
         for j in 0..6 {
             let mut e = Mandel::zeros();
             e[j] = h;
-            let sp = b
-                .update(s, &(de + e), TangentRequest::NONE)
-                .unwrap()
-                .state
-                .stress;
-            let sm = b
-                .update(s, &(de - e), TangentRequest::NONE)
-                .unwrap()
-                .state
-                .stress;
+            let sp = b.update(s, &(de + e), Tangents::NONE).unwrap().state.stress;
+            let sm = b.update(s, &(de - e), Tangents::NONE).unwrap().state.stress;
             m.set_column(j, &((sp - sm) / (2.0 * h)));
         }
         m

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, TangentRequest, TangentStore};
 use voidlab::tensor;
 
 /// Rows (exx, s11 [MPa], porosity) of an MFront reference file.
@@ -59,7 +59,10 @@ fn run(ratio: f64, rows: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
         for _ in 0..50 {
             let dl = lat - lateral_total;
             let de = tensor::from_components([d11, dl, dl, 0.0, 0.0, 0.0]);
-            let u = b.update(&s, &de, TangentRequest::CONSISTENT).unwrap();
+            let mut t_u = TangentStore::default();
+            let u = b
+                .update(&s, &de, t_u.slots(TangentRequest::CONSISTENT))
+                .unwrap();
             let sig = u.state.stress;
             let r = sig[1] - ratio * sig[0];
             if r.abs() <= 1e-10 * 200e6 {
@@ -68,7 +71,7 @@ fn run(ratio: f64, rows: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
                 done = true;
                 break;
             }
-            let d = u.consistent_tangent.unwrap();
+            let d = t_u.consistent.unwrap();
             let slope = (d[(1, 1)] + d[(1, 2)]) - ratio * (d[(0, 1)] + d[(0, 2)]);
             lat -= r / slope;
         }

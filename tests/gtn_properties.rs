@@ -8,7 +8,7 @@
 use proptest::prelude::*;
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest};
+use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{Mandel, Mandel4};
 
 /// Parameter sets covering every instantiation and both growth updates.
@@ -69,8 +69,14 @@ impl BehaviourVisitor for Check {
             failed: b.failed(s),
         };
         for de in self.preload.iter().chain(std::iter::once(&self.step)) {
+            // NaN-filled slots: a requested tangent that the update forgets to write fails below
+            let unwritten = Some(Mandel4::from_element(f64::NAN));
+            let mut t = TangentStore {
+                consistent: unwritten,
+                continuum: unwritten,
+            };
             let u = b
-                .update(&s, de, TangentRequest::BOTH)
+                .update(&s, de, t.slots(TangentRequest::BOTH))
                 .map_err(|e| format!("update failed: {e}"))?;
             let g = as_gtn(&b, &u.state);
             if !g.stress.iter().all(|v| v.is_finite()) || !g.matrix_plastic_strain.is_finite() {
@@ -88,10 +94,7 @@ impl BehaviourVisitor for Check {
             if u.plastic_dissipation < -1e-9 * scale * de.norm() {
                 return Err(format!("dissipation {}", u.plastic_dissipation));
             }
-            for d in [u.consistent_tangent, u.continuum_tangent]
-                .into_iter()
-                .flatten()
-            {
+            for d in [t.consistent, t.continuum].into_iter().flatten() {
                 if !d.iter().all(|v| v.is_finite()) {
                     return Err("non-finite tangent".into());
                 }
@@ -101,22 +104,22 @@ impl BehaviourVisitor for Check {
         // tangent of the last step against central differences, where the response is smooth
         let mut s = b.initial_state();
         for de in &self.preload {
-            s = b.update(&s, de, TangentRequest::NONE).unwrap().state;
+            s = b.update(&s, de, Tangents::NONE).unwrap().state;
         }
+        let mut d = Mandel4::zeros();
         let u = b
-            .update(&s, &self.step, TangentRequest::CONSISTENT)
+            .update(&s, &self.step, Tangents::consistent(&mut d))
             .unwrap();
         if b.failed(&u.state) {
             return Ok(());
         }
-        let d = u.consistent_tangent.unwrap();
         let fd = |h: f64| -> Option<Mandel4> {
             let mut m = Mandel4::zeros();
             for j in 0..6 {
                 let mut e = Mandel::zeros();
                 e[j] = h;
-                let up = b.update(&s, &(self.step + e), TangentRequest::NONE).ok()?;
-                let dn = b.update(&s, &(self.step - e), TangentRequest::NONE).ok()?;
+                let up = b.update(&s, &(self.step + e), Tangents::NONE).ok()?;
+                let dn = b.update(&s, &(self.step - e), Tangents::NONE).ok()?;
                 if b.failed(&up.state) || b.failed(&dn.state) {
                     return None;
                 }

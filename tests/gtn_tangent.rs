@@ -6,7 +6,7 @@
 
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::*;
-use voidlab::material::{Behaviour, TangentRequest};
+use voidlab::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{self, Mandel, Mandel4};
 
 fn steel() -> GtnParameters {
@@ -26,23 +26,17 @@ fn eps(c: [f64; 6]) -> Mandel {
 
 /// Max-norm relative error of the consistent tangent against central differences.
 fn fd_error<B: Behaviour>(b: &B, state: &B::State, de: &Mandel) -> (f64, Mandel4) {
-    let u = b.update(state, de, TangentRequest::CONSISTENT).unwrap();
-    let d = u.consistent_tangent.unwrap();
+    let mut t_u = TangentStore::default();
+    b.update(state, de, t_u.slots(TangentRequest::CONSISTENT))
+        .unwrap();
+    let d = t_u.consistent.unwrap();
     let h = 1e-7;
     let mut fd = Mandel4::zeros();
     for j in 0..6 {
         let mut e = Mandel::zeros();
         e[j] = h;
-        let sp = b.stress(
-            &b.update(state, &(de + e), TangentRequest::NONE)
-                .unwrap()
-                .state,
-        );
-        let sm = b.stress(
-            &b.update(state, &(de - e), TangentRequest::NONE)
-                .unwrap()
-                .state,
-        );
+        let sp = b.stress(&b.update(state, &(de + e), Tangents::NONE).unwrap().state);
+        let sm = b.stress(&b.update(state, &(de - e), Tangents::NONE).unwrap().state);
         fd.set_column(j, &((sp - sm) / (2.0 * h)));
     }
     ((fd - d).amax() / d.amax(), d)
@@ -50,7 +44,7 @@ fn fd_error<B: Behaviour>(b: &B, state: &B::State, de: &Mandel) -> (f64, Mandel4
 
 fn check<B: Behaviour>(name: &str, b: &B, pre: &Mandel, de: &Mandel, plastic: bool) {
     let s0 = b.initial_state();
-    let state = b.update(&s0, pre, TangentRequest::NONE).unwrap().state;
+    let state = b.update(&s0, pre, Tangents::NONE).unwrap().state;
     let (err, d) = fd_error(b, &state, de);
     let c = b.elasticity().stiffness();
     let is_elastic = (d - c).amax() < 1e-12 * c.amax();
@@ -183,21 +177,21 @@ fn continuum_tangent_matches_tiny_step_works() {
             fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> (f64, f64, f64) {
                 let pre = eps([4e-3, 2e-3, 1.5e-3, 0.0, 0.0, 1e-3]);
                 let s = b
-                    .update(&b.initial_state(), &pre, TangentRequest::NONE)
+                    .update(&b.initial_state(), &pre, Tangents::NONE)
                     .unwrap()
                     .state;
+                let mut d_ep = Mandel4::zeros();
                 let u = b
-                    .update(&s, &(pre * 1e-3), TangentRequest::CONTINUUM)
+                    .update(&s, &(pre * 1e-3), Tangents::continuum(&mut d_ep))
                     .unwrap();
-                let d_ep = u.continuum_tangent.unwrap();
                 // steps of 1e-10 and 1e-11 strain from the end state: the algorithmic tangent
                 // tends to D_ep at first order; Richardson removes that term
                 let tangent_for = |size: f64| {
                     let tiny = pre * (size / pre.amax());
-                    b.update(&u.state, &tiny, TangentRequest::CONSISTENT)
-                        .unwrap()
-                        .consistent_tangent
-                        .unwrap()
+                    let mut d = Mandel4::zeros();
+                    b.update(&u.state, &tiny, Tangents::consistent(&mut d))
+                        .unwrap();
+                    d
                 };
                 let (d1, d2) = (tangent_for(1e-10), tangent_for(1e-11));
                 let e1 = (d1 - d_ep).amax() / d_ep.amax();
@@ -221,19 +215,18 @@ fn tangent_handles_errors() {
     let b = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(steel()).unwrap();
     let s = b.initial_state();
     let bad = eps([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    assert!(b.update(&s, &bad, TangentRequest::BOTH).is_err());
+    let mut t = TangentStore::default();
+    assert!(b.update(&s, &bad, t.slots(TangentRequest::BOTH)).is_err());
     let mut s2 = s;
     s2.porosity = 1.5;
     assert!(b
-        .update(&s2, &Mandel::zeros(), TangentRequest::BOTH)
+        .update(&s2, &Mandel::zeros(), t.slots(TangentRequest::BOTH))
         .is_err());
-    // no tangent is computed unless asked for
-    let u = b
-        .update(
-            &s,
-            &eps([1e-2, 0.0, 0.0, 0.0, 0.0, 0.0]),
-            TangentRequest::NONE,
-        )
+    // only the lent slots are written: the continuum tangent alone, on a plastic step
+    let de = eps([1e-2, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    b.update(&s, &de, t.slots(TangentRequest::CONTINUUM))
         .unwrap();
-    assert!(u.consistent_tangent.is_none() && u.continuum_tangent.is_none());
+    assert!(t.consistent.is_none());
+    let d_ep = t.continuum.unwrap();
+    assert!((d_ep - b.elasticity().stiffness()).amax() > 1e-3 * d_ep.amax());
 }

@@ -180,7 +180,7 @@ fn onset_screen_matches_check() {
     // uniaxial-strain tension path up to and past the loss of ellipticity on e1.
     use voidlab::decohesion::{BifurcationOnset, OnsetCriterion};
     use voidlab::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
-    use voidlab::material::{Behaviour, TangentRequest};
+    use voidlab::material::{Behaviour, TangentRequest, TangentStore};
     let el = IsotropicElasticity::new(207e9, 0.3).unwrap();
     let gtn = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(GtnParameters::gurson(
         el, 207e6, 0.01,
@@ -203,9 +203,12 @@ fn onset_screen_matches_check() {
     de[0] = 2e-5;
     let mut crossed = false;
     for _ in 0..400 {
-        let u = gtn.update(&state, &de, TangentRequest::CONTINUUM).unwrap();
+        let mut t_u = TangentStore::default();
+        let u = gtn
+            .update(&state, &de, t_u.slots(TangentRequest::CONTINUUM))
+            .unwrap();
         let stress = gtn.stress(&u.state);
-        let tangent = u.continuum_tangent.as_ref();
+        let tangent = t_u.continuum.as_ref();
         let full = onset.check(&el, &p, &stress, None, tangent).unwrap();
         let screen = onset.screen(&el, &p, &stress, None, tangent).unwrap();
         assert!(

@@ -16,7 +16,9 @@ use super::return_map::CohesiveLaw;
 use super::traction::{decompose, effective_traction, effective_traction_gradient};
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{MaterialError, ParameterError};
-use crate::material::{Behaviour, BehaviourVisitor, TangentRequest, Update};
+use crate::material::{
+    Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents, Update,
+};
 use crate::tensor::{Mandel, Mandel4};
 use nalgebra::Vector3;
 
@@ -480,12 +482,13 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         &self,
         state: &Self::State,
         strain_increment: &Mandel,
-        request: TangentRequest,
+        mut tangents: Tangents<'_>,
     ) -> Result<Update<Self::State>, MaterialError> {
         if !strain_increment.iter().all(|v| v.is_finite()) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
         let elasticity = self.bulk.elasticity();
+        let request = tangents.request();
         let want_tangent = request.consistent || request.continuum;
         let le = self.parameters.effective_length;
         if let Some(crack) = &state.crack {
@@ -497,10 +500,11 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
                 le,
                 want_tangent,
             )?;
+            if let Some(t) = &cu.tangent {
+                tangents.fill(t);
+            }
             let te = cu.crack.effective_traction(&cu.stress);
             return Ok(Update {
-                consistent_tangent: if request.consistent { cu.tangent } else { None },
-                continuum_tangent: if request.continuum { cu.tangent } else { None },
                 plastic_dissipation: 0.0,
                 decohesion_dissipation: cu.dissipation,
                 state: DecoheringState {
@@ -514,35 +518,33 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             });
         }
 
+        // The bulk tangents the caller or the criterion needs, in local storage: the onset
+        // screen reads them before we know whether they are the caller's answer.
         let bulk_request = self.bulk_request(request);
-        let evaluate = |fraction: f64| -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
-            let u = self
-                .bulk
-                .update(&state.bulk, &(fraction * strain_increment), bulk_request)?;
+        let evaluate = |fraction: f64,
+                        store: &mut TangentStore|
+         -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
+            let u = self.bulk.update(
+                &state.bulk,
+                &(fraction * strain_increment),
+                store.slots(bulk_request),
+            )?;
             let stress = self.bulk.stress(&u.state);
             let check = self.onset.screen(
                 elasticity,
                 &self.parameters,
                 &stress,
-                u.consistent_tangent.as_ref(),
-                u.continuum_tangent.as_ref(),
+                store.consistent.as_ref(),
+                store.continuum.as_ref(),
             )?;
             Ok((u, check))
         };
-        let (full, check) = evaluate(1.0)?;
+        let mut best_tangents = TangentStore::default();
+        let (full, check) = evaluate(1.0, &mut best_tangents)?;
         if check.margin > 0.0 {
+            best_tangents.copy_to(&mut tangents);
             let stress = self.bulk.stress(&full.state);
             return Ok(Update {
-                consistent_tangent: if request.consistent {
-                    full.consistent_tangent
-                } else {
-                    None
-                },
-                continuum_tangent: if request.continuum {
-                    full.continuum_tangent
-                } else {
-                    None
-                },
                 plastic_dissipation: full.plastic_dissipation,
                 decohesion_dissipation: 0.0,
                 state: DecoheringState {
@@ -561,6 +563,7 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         let (mut a_lo, mut m_lo) = (0.0, state.onset_margin.max(f64::MIN_POSITIVE));
         let (mut a_hi, mut m_hi) = (1.0, check.margin);
         let mut best = (full, check);
+        let mut trial_tangents = TangentStore::default();
         let mut side = 0i8;
         for _ in 0..ONSET_ITERATIONS {
             if m_hi.abs() <= 1e-13 || a_hi - a_lo <= 1e-13 {
@@ -570,7 +573,7 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             if !(a.is_finite() && a > a_lo && a < a_hi) {
                 a = 0.5 * (a_lo + a_hi);
             }
-            let (u, c) = evaluate(a)?;
+            let (u, c) = evaluate(a, &mut trial_tangents)?;
             if c.margin > 0.0 {
                 a_lo = a;
                 m_lo = c.margin;
@@ -582,6 +585,7 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
                 a_hi = a;
                 m_hi = c.margin;
                 best = (u, c);
+                std::mem::swap(&mut best_tangents, &mut trial_tangents);
                 if side == 1 {
                     m_lo *= 0.5;
                 }
@@ -595,16 +599,17 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             elasticity,
             &self.parameters,
             &onset_stress,
-            onset_update.consistent_tangent.as_ref(),
-            onset_update.continuum_tangent.as_ref(),
+            best_tangents.consistent.as_ref(),
+            best_tangents.continuum.as_ref(),
         )?;
         let crack = self.start_crack(&onset_stress, &onset_check)?;
         let rest = (1.0 - a_hi) * strain_increment;
         let cu = crack_update(elasticity, &crack, &onset_stress, &rest, le, want_tangent)?;
+        if let Some(t) = &cu.tangent {
+            tangents.fill(t);
+        }
         let te = cu.crack.effective_traction(&cu.stress);
         Ok(Update {
-            consistent_tangent: if request.consistent { cu.tangent } else { None },
-            continuum_tangent: if request.continuum { cu.tangent } else { None },
             plastic_dissipation: onset_update.plastic_dissipation,
             decohesion_dissipation: cu.dissipation,
             state: DecoheringState {
@@ -692,8 +697,11 @@ mod tests {
         // One step straight past onset: the step is split at τ_n = τ_n0.
         let e0 = 5e8 / p.elasticity().p_wave();
         let de = tensor::from_components([1.5 * e0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        let u = p.update(&s0, &de, TangentRequest::CONSISTENT).unwrap();
+        let mut d = Mandel4::zeros();
+        let u = p.update(&s0, &de, Tangents::consistent(&mut d)).unwrap();
         let crack = u.state.crack.as_ref().unwrap();
+        // the softening branch of the crack: the tangent D11 is negative (S_m L_e > 0)
+        assert!(d[(0, 0)] < 0.0, "{}", d[(0, 0)]);
         assert_eq!(crack.law.normal_strength, 5e8);
         assert!(u.state.opening() > 0.0 && u.state.sliding() == 0.0);
         // Closed form of D.5 at e = 1.5 e0 (S_m L_e = 100).
@@ -743,7 +751,7 @@ mod tests {
         let p = point(0.06);
         let de = tensor::from_components([3e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let err = p
-            .update(&p.initial_state(), &de, TangentRequest::NONE)
+            .update(&p.initial_state(), &de, Tangents::NONE)
             .unwrap_err();
         assert!(matches!(
             err,
@@ -753,9 +761,7 @@ mod tests {
             }
         ));
         let nan = tensor::from_components([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        assert!(p
-            .update(&p.initial_state(), &nan, TangentRequest::NONE)
-            .is_err());
+        assert!(p.update(&p.initial_state(), &nan, Tangents::NONE).is_err());
         let bad = DecohesionParameters {
             opening_energy: 0.0,
             ..point(0.01).parameters

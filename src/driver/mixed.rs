@@ -13,7 +13,7 @@ use nalgebra::Matrix6;
 
 use super::path::Target;
 use crate::error::MaterialError;
-use crate::material::{Behaviour, TangentRequest, Update};
+use crate::material::{Behaviour, TangentRequest, TangentStore, Update};
 use crate::tensor::Mandel;
 
 /// Equilibrium solver settings.
@@ -47,6 +47,9 @@ pub struct StepSolution<S> {
     pub strain: Mandel,
     /// The constitutive update at that strain.
     pub update: Update<S>,
+    /// The tangents of that update: the consistent one when the step had unknowns or the
+    /// caller asked for it, the continuum one when asked for.
+    pub tangents: TangentStore,
     /// Newton iterations used.
     pub iterations: usize,
 }
@@ -126,23 +129,24 @@ pub fn solve_step<B: Behaviour>(
         consistent: any_unknown || extra.consistent,
         continuum: extra.continuum,
     };
-    let update_with = |eps: &Mandel, request: TangentRequest| {
+    let update_with = |eps: &Mandel, request: TangentRequest, store: &mut TangentStore| {
         behaviour
-            .update(state, &(eps - strain_n), request)
+            .update(state, &(eps - strain_n), store.slots(request))
             .map_err(StepFailure::Material)
     };
-    let update = |eps: &Mandel| update_with(eps, request);
     // Newton trials skip the consistent tangent unless the caller wants it at the end: most
     // trials converge, and a tangent is then assembled only for the few that do not.
     let trial_request = TangentRequest {
         consistent: extra.consistent,
         ..request
     };
-    let mut current = update(&strain)?;
+    let mut tangents = TangentStore::default();
+    let mut current = update_with(&strain, request, &mut tangents)?;
     if !any_unknown {
         return Ok(StepSolution {
             strain,
             update: current,
+            tangents,
             iterations: 0,
         });
     }
@@ -150,20 +154,21 @@ pub fn solve_step<B: Behaviour>(
     let tol = settings.tolerance * scale;
     let mut r = residual(targets, &behaviour.stress(&current.state));
     let mut rnorm = r.amax();
+    let mut trial_tangents = TangentStore::default();
     for iteration in 0..settings.max_iterations {
         if rnorm <= tol {
             return Ok(StepSolution {
                 strain,
                 update: current,
+                tangents,
                 iterations: iteration,
             });
         }
-        if current.consistent_tangent.is_none() {
-            current = update(&strain)?;
+        if tangents.consistent.is_none() {
+            // the same update again, now with the tangent (its state is the one we hold)
+            update_with(&strain, request, &mut tangents)?;
         }
-        let tangent = current
-            .consistent_tangent
-            .ok_or(StepFailure::SingularTangent)?;
+        let tangent = tangents.consistent.ok_or(StepFailure::SingularTangent)?;
         let delta = jacobian(targets, &tangent)
             .lu()
             .solve(&(-r))
@@ -176,7 +181,7 @@ pub fn solve_step<B: Behaviour>(
         let mut accepted = None;
         for _ in 0..10 {
             let trial = strain + alpha * delta;
-            if let Ok(u) = update_with(&trial, trial_request) {
+            if let Ok(u) = update_with(&trial, trial_request, &mut trial_tangents) {
                 let rt = residual(targets, &behaviour.stress(&u.state));
                 if rt.amax() < rnorm || rt.amax() <= tol {
                     accepted = Some((trial, u, rt));
@@ -192,6 +197,7 @@ pub fn solve_step<B: Behaviour>(
         };
         strain = trial;
         current = u;
+        std::mem::swap(&mut tangents, &mut trial_tangents);
         r = rt;
         rnorm = r.amax();
     }
@@ -199,6 +205,7 @@ pub fn solve_step<B: Behaviour>(
         return Ok(StepSolution {
             strain,
             update: current,
+            tangents,
             iterations: settings.max_iterations,
         });
     }

@@ -4,7 +4,7 @@
 //! zero-sized type whose sampling inlines to nothing, so a case without `[bifurcation]`
 //! runs the same machine code as a loop that only calls the kernel and the mixed solve.
 
-use crate::material::{Behaviour, TangentRequest, Update};
+use crate::material::{Behaviour, TangentRequest, TangentStore, Update};
 
 /// Something evaluated at the end of every converged step.
 pub trait StepProbe<B: Behaviour>: Sync {
@@ -15,8 +15,13 @@ pub trait StepProbe<B: Behaviour>: Sync {
     /// Whether [`StepProbe::indicator`] can mark an onset (then the driver keeps each step's
     /// start state so that it can re-solve inside the step).
     const TRACKS_ONSET: bool;
-    /// Samples a converged update.
-    fn sample(&self, behaviour: &B, update: &Update<B::State>) -> Self::Sample;
+    /// Samples a converged update and the tangents it was asked for.
+    fn sample(
+        &self,
+        behaviour: &B,
+        update: &Update<B::State>,
+        tangents: &TangentStore,
+    ) -> Self::Sample;
     /// A scalar whose sign change from positive to ≤ 0 marks an onset (None: no onset tracking).
     fn indicator(sample: &Self::Sample) -> Option<f64>;
 }
@@ -30,7 +35,7 @@ impl<B: Behaviour> StepProbe<B> for NoProbe {
     const REQUEST: TangentRequest = TangentRequest::NONE;
     const TRACKS_ONSET: bool = false;
     #[inline(always)]
-    fn sample(&self, _: &B, _: &Update<B::State>) {}
+    fn sample(&self, _: &B, _: &Update<B::State>, _: &TangentStore) {}
     #[inline(always)]
     fn indicator(_: &()) -> Option<f64> {
         None
@@ -76,11 +81,16 @@ impl<B: Behaviour, const CONSISTENT: bool> StepProbe<B> for LocalizationProbe<CO
         TangentRequest::CONTINUUM
     };
     const TRACKS_ONSET: bool = true;
-    fn sample(&self, behaviour: &B, update: &Update<B::State>) -> LocalizationSample {
+    fn sample(
+        &self,
+        behaviour: &B,
+        _: &Update<B::State>,
+        tangents: &TangentStore,
+    ) -> LocalizationSample {
         let tangent = if CONSISTENT {
-            update.consistent_tangent
+            tangents.consistent
         } else {
-            update.continuum_tangent
+            tangents.continuum
         };
         // A behaviour that cannot provide the tangent gives a NaN ratio rather than a guess.
         let tangent = tangent.unwrap_or_else(|| crate::tensor::Mandel4::from_element(f64::NAN));

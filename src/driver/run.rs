@@ -147,7 +147,9 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                     sol.update.decohesion_dissipation,
                 );
                 stats.1 += sol.iterations;
-                let sample = self.probe.sample(self.behaviour, &sol.update);
+                let sample = self
+                    .probe
+                    .sample(self.behaviour, &sol.update, &sol.tangents);
                 if dt > 0.0 {
                     cur.rate = de / dt;
                 }
@@ -346,7 +348,7 @@ mod tests {
     use crate::driver::probe::NoProbe;
     use crate::elastic::Elastic;
     use crate::elasticity::IsotropicElasticity;
-    use crate::material::{TangentRequest, Update};
+    use crate::material::{TangentRequest, TangentStore, Update};
     use approx::assert_relative_eq;
 
     fn uniaxial(steps: usize) -> LoadingPath {
@@ -388,7 +390,7 @@ mod tests {
         type Sample = f64;
         const REQUEST: TangentRequest = TangentRequest::NONE;
         const TRACKS_ONSET: bool = true;
-        fn sample(&self, _: &Elastic, u: &Update<Mandel>) -> f64 {
+        fn sample(&self, _: &Elastic, u: &Update<Mandel>, _: &TangentStore) -> f64 {
             1.0 - u.state[0] / self.0
         }
         fn indicator(s: &f64) -> Option<f64> {

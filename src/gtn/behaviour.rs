@@ -37,7 +37,7 @@ use super::tangent;
 use super::yield_function::YieldTerms;
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{MaterialError, ParameterError};
-use crate::material::{Behaviour, TangentRequest, Update};
+use crate::material::{Behaviour, Tangents, Update};
 use crate::tensor::{self, Mandel, Mandel4};
 
 /// Largest opening volumetric strain remembered by a failed point (keeps f < 1 in f64).
@@ -243,8 +243,6 @@ where
                 porosity: self.cap_porosity.max(state.porosity),
                 failed: true,
             },
-            consistent_tangent: None,
-            continuum_tangent: None,
             plastic_dissipation: (0.5 * state.stress.dot(de) + released).max(0.0),
             decohesion_dissipation: 0.0,
         }
@@ -255,7 +253,7 @@ where
         &self,
         state: &GtnState,
         de: &Mandel,
-        request: TangentRequest,
+        mut tangents: Tangents<'_>,
     ) -> Update<GtnState> {
         let k = self.bulk;
         let f_fail = self.cap_porosity;
@@ -271,6 +269,7 @@ where
         let stress = sm * tensor::identity();
         let el = &self.params.elasticity;
         let dep = de - el.strain(&(stress - state.stress));
+        tangents.fill(&tangent);
         Update {
             state: GtnState {
                 stress,
@@ -279,8 +278,6 @@ where
                 porosity: f,
                 failed: true,
             },
-            consistent_tangent: request.consistent.then_some(tangent),
-            continuum_tangent: request.continuum.then_some(tangent),
             plastic_dissipation: stress.dot(&dep),
             decohesion_dissipation: 0.0,
         }
@@ -323,7 +320,7 @@ where
         &self,
         state: &GtnState,
         de: &Mandel,
-        request: TangentRequest,
+        mut tangents: Tangents<'_>,
     ) -> Result<Update<GtnState>, MaterialError> {
         if !de.iter().all(|v| v.is_finite()) {
             return Err(MaterialError::NonFinite("strain increment"));
@@ -342,7 +339,7 @@ where
             )));
         }
         if state.failed {
-            return Ok(self.failed_update(state, de, request));
+            return Ok(self.failed_update(state, de, tangents));
         }
         let p = &self.params;
         let (k, g) = (self.bulk, self.shear);
@@ -359,23 +356,16 @@ where
         let f_n = state.porosity;
         let (fs_n, _) = self.coalescence.effective(f_n);
         if fs_n >= self.cap_effective {
-            let mut u = self.fail(state, de, em_n);
-            u.consistent_tangent = request.consistent.then(Mandel4::zeros);
-            u.continuum_tangent = request.continuum.then(Mandel4::zeros);
-            return Ok(u);
+            tangents.fill(&Mandel4::zeros());
+            return Ok(self.fail(state, de, em_n));
         }
         let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
         if trial_is_elastic(p.q1, p.q2, p.q3, sm_tr, q_tr, sy_n, fs_n) {
-            return Ok(Update {
-                state: GtnState {
-                    stress: stress_tr,
-                    ..*state
-                },
-                consistent_tangent: request.consistent.then_some(self.stiffness),
-                continuum_tangent: request.continuum.then_some(self.stiffness),
-                plastic_dissipation: 0.0,
-                decohesion_dissipation: 0.0,
-            });
+            tangents.fill(&self.stiffness);
+            return Ok(Update::elastic(GtnState {
+                stress: stress_tr,
+                ..*state
+            }));
         }
         let n = if q_tr > 0.0 {
             (1.5 / q_tr) * s_tr
@@ -388,34 +378,21 @@ where
             em: em_n,
             f: f_n,
         };
-        let pl = match return_map::solve(self, &trial, request.consistent)? {
+        let pl = match return_map::solve(self, &trial, tangents.consistent.is_some())? {
             Return::Plastic(pl) => pl,
             Return::Failed { em } => {
-                let mut u = self.fail(state, de, em);
-                u.consistent_tangent = request.consistent.then(Mandel4::zeros);
-                u.continuum_tangent = request.continuum.then(Mandel4::zeros);
-                return Ok(u);
+                tangents.fill(&Mandel4::zeros());
+                return Ok(self.fail(state, de, em));
             }
         };
         let ratio = if q_tr > 0.0 { pl.q / q_tr } else { 0.0 };
         let stress = pl.sm * tensor::identity() + ratio * s_tr;
         let dep = (pl.dev / 3.0) * tensor::identity() + pl.deq * n;
-        let consistent_tangent = if request.consistent {
-            Some(tangent::consistent_tangent(
-                &self.stiffness,
-                k,
-                g,
-                p.q1,
-                p.q2,
-                &n,
-                q_tr,
-                &pl,
-            )?)
-        } else {
-            None
-        };
-        let continuum_tangent = if request.continuum {
-            Some(tangent::continuum_tangent(
+        if let Some(d) = tangents.consistent {
+            *d = tangent::consistent_tangent(&self.stiffness, k, g, p.q1, p.q2, &n, q_tr, &pl)?;
+        }
+        if let Some(d) = tangents.continuum {
+            *d = tangent::continuum_tangent(
                 &self.stiffness,
                 k,
                 g,
@@ -424,10 +401,8 @@ where
                 &self.nucleation,
                 &n,
                 &pl,
-            )?)
-        } else {
-            None
-        };
+            )?;
+        }
         Ok(Update {
             state: GtnState {
                 stress,
@@ -441,8 +416,6 @@ where
                 },
                 failed: false,
             },
-            consistent_tangent,
-            continuum_tangent,
             plastic_dissipation: pl.sm * pl.dev + pl.q * pl.deq,
             decohesion_dissipation: 0.0,
         })

@@ -33,7 +33,7 @@ use super::particles::Particles;
 use super::scene::Scene;
 use super::shape::{ShapeFunction, Stencil};
 use super::MpmError;
-use crate::material::{Behaviour, TangentRequest};
+use crate::material::{Behaviour, Tangents};
 use crate::tensor::Mandel;
 
 /// Largest grid accepted (nodes); a larger one means an end time far beyond the impact.
@@ -450,7 +450,7 @@ pub fn update_with_substeps<B: Behaviour>(
     // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
     let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
     // The common case: one piece, no clone of the state.
-    match behaviour.update(state, strain_increment, TangentRequest::NONE) {
+    match behaviour.update(state, strain_increment, Tangents::NONE) {
         Ok(u) if u.plastic_dissipation >= -dissipation_tolerance => return Ok((u, 1)),
         Ok(_) | Err(crate::error::MaterialError::NotConverged { .. }) => {}
         Err(e) => return Err(e),
@@ -463,7 +463,7 @@ pub fn update_with_substeps<B: Behaviour>(
         let (mut plastic, mut decohesion) = (0.0, 0.0);
         let mut failure = None;
         for _ in 0..pieces {
-            match behaviour.update(&current, &de, TangentRequest::NONE) {
+            match behaviour.update(&current, &de, Tangents::NONE) {
                 Ok(u) if u.plastic_dissipation < -dissipation_tolerance => {
                     failure = Some(crate::error::MaterialError::NotConverged {
                         solver: "mpm acceptance of the update (negative plastic dissipation)",
@@ -488,8 +488,6 @@ pub fn update_with_substeps<B: Behaviour>(
                 return Ok((
                     crate::material::Update {
                         state: current,
-                        consistent_tangent: None,
-                        continuum_tangent: None,
                         plastic_dissipation: plastic,
                         decohesion_dissipation: decohesion,
                     },
@@ -553,7 +551,7 @@ mod tests {
             &self,
             state: &Mandel,
             de: &Mandel,
-            request: TangentRequest,
+            tangents: Tangents<'_>,
         ) -> Result<crate::material::Update<Mandel>, crate::error::MaterialError> {
             if de.norm() > self.limit {
                 return Err(crate::error::MaterialError::NotConverged {
@@ -562,7 +560,7 @@ mod tests {
                     residual: 1.0,
                 });
             }
-            let mut u = self.elastic.update(state, de, request)?;
+            let mut u = self.elastic.update(state, de, tangents)?;
             u.plastic_dissipation = self.dissipation * de.norm();
             Ok(u)
         }
