@@ -60,62 +60,70 @@ fn bench_gtn(c: &mut Criterion) {
     // the interface floor: the linear elastic behaviour behind the same `Behaviour` trait
     let elastic = voidlab::elastic::Elastic::new(*plain.elasticity());
     let zero = Mandel::zeros();
-    // caller-owned tangent storage, as a driver holds it
+    // Caller-owned tangent storage, as a driver holds it. Each routine keeps its result in
+    // its own frame (a driver's state slot) and black-boxes a reference: returning it would
+    // also time criterion's copy of the value.
     let (mut d, mut d_ep) = (Mandel4::zeros(), Mandel4::zeros());
     g.bench_function("reference: Elastic behaviour update, no tangent", |bch| {
         bch.iter(|| {
-            elastic
+            let u = elastic
                 .update(black_box(&zero), black_box(&small), Tangents::NONE)
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
     g.bench_function("elastic update, no tangent", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(black_box(&virgin), black_box(&small), Tangents::NONE)
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
     g.bench_function("elastic update, consistent tangent", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(
                     black_box(&virgin),
                     black_box(&small),
                     Tangents::consistent(black_box(&mut d)),
                 )
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
 
     let (s, de) = plastic_state(&plain);
     g.bench_function("plastic update, no tangent", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(black_box(&s), black_box(&de), Tangents::NONE)
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
     g.bench_function("plastic update, consistent tangent", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(
                     black_box(&s),
                     black_box(&de),
                     Tangents::consistent(black_box(&mut d)),
                 )
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
     g.bench_function("plastic update, both tangents", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(
                     black_box(&s),
                     black_box(&de),
                     Tangents::both(black_box(&mut d), black_box(&mut d_ep)),
                 )
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
 
@@ -126,13 +134,14 @@ fn bench_gtn(c: &mut Criterion) {
         "plastic update, consistent tangent, coalescence+nucleation present",
         |bch| {
             bch.iter(|| {
-                effects
+                let u = effects
                     .update(
                         black_box(&se),
                         black_box(&dee),
                         Tangents::consistent(black_box(&mut d)),
                     )
-                    .unwrap()
+                    .unwrap();
+                black_box(&u);
             })
         },
     );
@@ -148,9 +157,10 @@ fn bench_gtn(c: &mut Criterion) {
     ]);
     g.bench_function("shock step (100 GPa trial), no tangent", |bch| {
         bch.iter(|| {
-            plain
+            let u = plain
                 .update(black_box(&virgin), black_box(&shock), Tangents::NONE)
-                .unwrap()
+                .unwrap();
+            black_box(&u);
         })
     });
     g.finish();

@@ -112,12 +112,23 @@ impl<'a> Tangents<'a> {
     #[inline]
     pub fn fill(&mut self, d: &Mandel4) {
         if let Some(c) = self.consistent.as_deref_mut() {
-            *c = *d;
+            copy_tangent(c, d);
         }
         if let Some(c) = self.continuum.as_deref_mut() {
-            *c = *d;
+            copy_tangent(c, d);
         }
     }
+}
+
+/// `*dst = *src` in three 96-byte pieces: each is copied inline with vector moves, where one
+/// 288-byte assignment becomes a call to `memmove` that cost ~15 ns (a third of an elastic
+/// GTN update asked for its tangent, perf on this machine).
+#[inline]
+fn copy_tangent(dst: &mut Mandel4, src: &Mandel4) {
+    let (d, s) = (dst.as_mut_slice(), src.as_slice());
+    d[..12].copy_from_slice(&s[..12]);
+    d[12..24].copy_from_slice(&s[12..24]);
+    d[24..].copy_from_slice(&s[24..]);
 }
 
 /// Owned tangents, for callers that keep them past the update (drivers, wrappers whose

@@ -139,7 +139,11 @@ plots = false
     let e = onset["e11"];
     assert!((e / 1e-3 - (e / 1e-3).round()).abs() > 1e-3, "{e}");
     assert!((e - 0.0036235).abs() < 0.15 * 0.0036235, "{e}");
-    assert!(r.onset_json["time_bracket"].as_f64().unwrap() < 1e-9);
+    assert!(
+        r.onset_json["time_bracket"].as_f64().unwrap() < 1e-9,
+        "{}",
+        r.onset_json
+    );
     // Mixed mode on the 25.5° cone: |m·n| ≈ 0.63 < 1/√2, classified as shear (theory C.1, C.5).
     assert_eq!(r.onset_json["mode_kind"], "shear");
     assert!(

@@ -324,9 +324,8 @@ fn locate_onset<B: Behaviour, P: StepProbe<B>>(
             }
             side = 1;
         }
-        if g.abs() < 1e-14 {
-            break;
-        }
+        // no early exit on a tiny |g|: the reported bracket is the guarantee, and Illinois
+        // keeps shrinking it when g sits at rounding level
     }
     let (c, s) = match best {
         Some(x) => x,

@@ -43,24 +43,43 @@ use crate::tensor::{self, Mandel, Mandel4};
 /// Largest opening volumetric strain remembered by a failed point (keeps f < 1 in f64).
 const MAX_OPENING: f64 = 30.0;
 
-/// The elastic-trial test Φ(σ_tr) ≤ 0 (theory A.5 step 2) with a single `exp`.
+/// Σ_{k≥2} 1/(2k)! = cosh 1 − 3/2, rounded up: the remainder bound of cosh below.
+const COSH_TAIL: f64 = 0.043_081;
+
+/// The elastic-trial test Φ(σ_tr) ≤ 0 (theory A.5 step 2), usually without any `exp`.
 ///
 /// ```text
-/// Φ = (q/σ_y)² + 2 q1 f* cosh x − 1 − q3 f*²,  x = 3 q2 σ_m/(2σ_y);  |x| > 700 ⇒ outside
+/// Φ ≤ 0  ⇔  2 q1 f* cosh x ≤ 1 + q3 f*² − (q/σ_y)² =: r,   x = 3 q2 σ_m/(2σ_y)
+/// |x| ≤ 1:  1 + x²/2 + x⁴/24 ≤ cosh x ≤ 1 + x²/2 + (cosh 1 − 3/2) x⁴
 /// ```
-/// Beyond |x| = 700 the cosh term alone exceeds 1e300·f*, so the trial is outside unless
-/// f* = 0 (von Mises), which is tested without the cosh term.
+/// Most trials of a run are far from the surface, and the two Taylor bounds decide them
+/// exactly; `cosh` (a quarter of an elastic update) is evaluated only in the sliver between
+/// the bounds and for |x| > 1. Beyond |x| = 700 the cosh term alone exceeds 1e300·f*, so the
+/// trial is outside unless f* = 0 (von Mises), which is tested without the cosh term.
+/// `u2` is (q/σ_y)², so the elastic path needs no square root either.
 #[inline]
-fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, q: f64, sy: f64, fs: f64) -> bool {
-    let u = q / sy;
+fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, u2: f64, sy: f64, fs: f64) -> bool {
     if fs <= 0.0 {
-        return u <= 1.0;
+        return u2 <= 1.0;
     }
     let x = 1.5 * q2 * sm / sy;
-    if x.abs() > 700.0 {
-        return YieldTerms::new(q1, q2, q3, sm, q, sy, fs).r_phi <= 0.0;
+    let c = 2.0 * q1 * fs;
+    let r = 1.0 + q3 * fs * fs - u2;
+    let x2 = x * x;
+    if x2 <= 1.0 {
+        let lower = 1.0 + x2 * (0.5 + x2 / 24.0);
+        let upper = 1.0 + x2 * (0.5 + COSH_TAIL * x2);
+        if c * upper <= r {
+            return true;
+        }
+        if c * lower > r {
+            return false;
+        }
     }
-    u * u + 2.0 * q1 * fs * x.cosh() - 1.0 - q3 * fs * fs <= 0.0
+    if x.abs() > 700.0 {
+        return YieldTerms::new(q1, q2, q3, sm, u2.sqrt() * sy, sy, fs).phi_ratio <= 0.0;
+    }
+    c * x.cosh() <= r
 }
 
 /// State of a GTN material point.
@@ -351,7 +370,7 @@ where
         }
         let sm_tr = tensor::mean(&stress_tr);
         let s_tr = tensor::deviator(&stress_tr);
-        let q_tr = (1.5 * s_tr.norm_squared()).sqrt();
+        let q_tr_squared = 1.5 * s_tr.norm_squared();
         let em_n = state.matrix_plastic_strain;
         let f_n = state.porosity;
         let (fs_n, _) = self.coalescence.effective(f_n);
@@ -360,13 +379,22 @@ where
             return Ok(self.fail(state, de, em_n));
         }
         let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
-        if trial_is_elastic(p.q1, p.q2, p.q3, sm_tr, q_tr, sy_n, fs_n) {
+        if trial_is_elastic(
+            p.q1,
+            p.q2,
+            p.q3,
+            sm_tr,
+            q_tr_squared / (sy_n * sy_n),
+            sy_n,
+            fs_n,
+        ) {
             tangents.fill(&self.stiffness);
             return Ok(Update::elastic(GtnState {
                 stress: stress_tr,
                 ..*state
             }));
         }
+        let q_tr = q_tr_squared.sqrt();
         let n = if q_tr > 0.0 {
             (1.5 / q_tr) * s_tr
         } else {
@@ -389,7 +417,7 @@ where
         let stress = pl.sm * tensor::identity() + ratio * s_tr;
         let dep = (pl.dev / 3.0) * tensor::identity() + pl.deq * n;
         if let Some(d) = tangents.consistent {
-            *d = tangent::consistent_tangent(&self.stiffness, k, g, p.q1, p.q2, &n, q_tr, &pl)?;
+            *d = tangent::consistent_tangent(k, g, p.q1, p.q2, &n, q_tr, &pl)?;
         }
         if let Some(d) = tangents.continuum {
             *d = tangent::continuum_tangent(
@@ -449,5 +477,42 @@ where
             e.push("hardening");
         }
         e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Taylor-bounded test decides exactly as Φ(σ_tr) ≤ 0 with cosh, away from rounding.
+    #[test]
+    fn trial_is_elastic_works() {
+        let (q1, q2, q3, sy) = (1.5, 1.0, 2.25, 2.07e8);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut decided = [0usize; 2];
+        for _ in 0..200_000 {
+            let x = 4.0 * next() - 2.0;
+            let fs = 0.3 * next();
+            let u2 = 1.2 * next();
+            let sm = x * sy / (1.5 * q2);
+            let phi = u2 + 2.0 * q1 * fs * x.cosh() - 1.0 - q3 * fs * fs;
+            if phi.abs() < 1e-13 {
+                continue;
+            }
+            let elastic = trial_is_elastic(q1, q2, q3, sm, u2, sy, fs);
+            assert_eq!(elastic, phi <= 0.0, "x {x} fs {fs} u2 {u2} phi {phi:e}");
+            decided[usize::from(elastic)] += 1;
+        }
+        assert!(decided[0] > 10_000 && decided[1] > 10_000, "{decided:?}");
+        // von Mises (f* = 0) and far outside (|x| > 700)
+        assert!(trial_is_elastic(q1, q2, q3, 0.0, 0.99, sy, 0.0));
+        assert!(!trial_is_elastic(q1, q2, q3, 0.0, 1.01, sy, 0.0));
+        assert!(!trial_is_elastic(q1, q2, q3, 1e11, 0.0, sy, 0.01));
     }
 }

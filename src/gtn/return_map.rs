@@ -40,6 +40,8 @@ const MAX_ITERATIONS: usize = 100;
 const TOLERANCE: f64 = 1e-13;
 /// Relative residual accepted when the line search can no longer reduce |R| (rounding floor).
 const STALL_TOLERANCE: f64 = 1e-9;
+/// Relative residual below which the Newton iteration is in its quadratic regime.
+const QUADRATIC_REGIME: f64 = 1e-7;
 /// Geometric approach factor towards the bound f ≥ 0.
 const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// Below this fraction of f_n the Newton iteration switches to ln f (strong compaction); above
@@ -106,15 +108,21 @@ pub(crate) enum Return {
     },
 }
 
+/// Below this |Φ/(1 + q3 f*²)| the reduced iteration takes R2 = Φ/(1 + q3 f*²) itself.
+///
+/// It has the same root as the logarithmic R2 = ln(1 + Φ/(1 + q3 f*²)), the same value to
+/// second order and the same Jacobian row up to the factor 1 + Φ/(1 + q3 f*²), and needs no
+/// logarithm: every iterate of a typical step is below it, which saved five `ln` per plastic
+/// update. Far outside, R2 stays the overflow-free logarithm that makes Newton global.
+const LINEAR_YIELD_RESIDUAL: f64 = 0.5;
+
 /// Residuals R1, R2, their magnitudes and their partials in (σ_m, q, σ_y, f*).
 struct YieldResiduals {
     r1: f64,
-    r2: f64,
     m1: f64,
     d1: [f64; 4],
     d2: [f64; 4],
-    p: f64,
-    s_hat: f64,
+    terms: YieldTerms,
 }
 
 #[inline]
@@ -131,9 +139,9 @@ fn yield_residuals(
     fs: f64,
 ) -> YieldResiduals {
     let t = YieldTerms::new(q1, q2, q3, sm, q, sy, fs);
-    let dl = t.d_ln_s(q2, sy);
-    let ds = t.d_s_hat(q2, sy, &dl);
-    let dp = t.d_p(sy, &dl);
+    let dl = t.d_ln_s(q2);
+    let ds = t.d_s_hat(q2, &dl);
+    let dp = t.d_p(&dl);
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
     // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
     // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
@@ -151,12 +159,18 @@ fn yield_residuals(
     ];
     YieldResiduals {
         r1,
-        r2: t.r_phi,
         m1,
         d1,
         d2,
-        p: t.p,
-        s_hat: t.s_hat,
+        terms: t,
+    }
+}
+
+impl YieldResiduals {
+    /// R2 in the logarithmic form, ln S − ln(1 + q3 f*²) (theory A.5's R2 over S).
+    #[inline]
+    fn r2_log(&self) -> f64 {
+        self.terms.r_phi()
     }
 }
 
@@ -252,7 +266,9 @@ where
     C: CoalescenceLaw,
     N: NucleationLaw,
 {
-    let sys = Reduced::new(model, trial, sy, nucleated);
+    let mut sys = Reduced::new(model, trial, sy, nucleated);
+    // the consistent tangent needs the Jacobian at the root itself
+    sys.confirm_root = want_sensitivity;
     if let Some(closed) = closed_voids(&sys, false) {
         return Ok(closed);
     }
@@ -297,9 +313,12 @@ where
     let work = sm * dev + q * deq;
     let em = trial.em + work / ((1.0 - e.f) * sy);
     let sensitivity = if want_sensitivity {
-        let s = e.j.lu().solve(&(-e.b)).ok_or(MaterialError::NonFinite(
-            "gtn consistent tangent (singular 2x2 Jacobian)",
-        ))?;
+        let singular = MaterialError::NonFinite("gtn consistent tangent (singular 2x2 Jacobian)");
+        let column = |c: usize| solve2(&e.j, &(-e.b.column(c).into_owned()));
+        let (Some(s0), Some(s1)) = (column(0), column(1)) else {
+            return Err(singular);
+        };
+        let s = Matrix2::from_columns(&[s0, s1]);
         Some([[s[(0, 0)], s[(0, 1)]], [s[(1, 0)], s[(1, 1)]]])
     } else {
         None
@@ -321,7 +340,12 @@ where
 
 /// Residuals and Jacobian of the reduced system at one iterate.
 struct ReducedEval {
+    /// (R1, R2), R2 linear or logarithmic (see [`LINEAR_YIELD_RESIDUAL`]).
     r: Vector2<f64>,
+    /// Whether R2 is Φ/(1 + q3 f*²) (else its logarithm).
+    linear: bool,
+    /// Φ/(1 + q3 f*²).
+    phi_ratio: f64,
     m: [f64; 2],
     j: Matrix2<f64>,
     b: Matrix2<f64>,
@@ -334,6 +358,19 @@ struct ReducedEval {
 impl ReducedEval {
     fn converged(&self, tol: f64) -> bool {
         self.r[0].abs() <= tol * self.m[0] && self.r[1].abs() <= tol * self.m[1]
+    }
+
+    /// |R| with R2 in the linear (`true`) or logarithmic form, so that the line search
+    /// compares iterates in one form.
+    fn norm_as(&self, linear: bool) -> f64 {
+        let r2 = if self.linear == linear {
+            self.r[1]
+        } else if linear {
+            self.phi_ratio
+        } else {
+            self.phi_ratio.ln_1p()
+        };
+        (self.r[0] * self.r[0] + r2 * r2).sqrt()
     }
 }
 
@@ -349,10 +386,11 @@ struct Reduced<'a, C: CoalescenceLaw> {
     nucleated: f64,
     pinned: bool,
     deq_max: f64,
-    dev_cap: f64,
     dev_lo: f64,
     dev_hi: f64,
     cap_porosity: f64,
+    /// Evaluate at the root even in the quadratic regime (see `newton`).
+    confirm_root: bool,
 }
 
 impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
@@ -370,26 +408,32 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             nucleated,
             pinned: trial.q == 0.0,
             deq_max: trial.q / (3.0 * model.shear),
-            dev_cap: volumetric_of_porosity(update, trial.f, nucleated, model.cap_porosity),
             dev_lo: (trial.sm / model.bulk).min(0.0),
             dev_hi: (trial.sm / model.bulk).max(0.0),
             cap_porosity: model.cap_porosity,
+            confirm_root: false,
         }
+    }
+
+    /// The Δε_v at which f* reaches its cap (growth beyond it fails the point).
+    fn dev_cap(&self) -> f64 {
+        volumetric_of_porosity(self.update, self.trial.f, self.nucleated, self.cap_porosity)
     }
 
     #[inline]
     fn eval(&self, dev: f64, deq: f64) -> ReducedEval {
-        self.eval_with(dev, deq, None)
+        let porosity = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+        self.eval_with(dev, deq, porosity)
     }
 
-    /// `f_given` carries f directly when the iteration runs in ln f (no cancellation in
+    /// `porosity` is (f, df/dΔε_v) at `dev`: the line search has it already, and in the
+    /// ln f iteration it carries f directly (no cancellation in
     /// f = f_n − (1 − f_n) expm1(−Δε_v) when the voids nearly close).
     #[inline]
-    fn eval_with(&self, dev: f64, deq: f64, f_given: Option<f64>) -> ReducedEval {
+    fn eval_with(&self, dev: f64, deq: f64, porosity: (f64, f64)) -> ReducedEval {
         let [q1, q2, q3] = self.q;
         let (k, g) = (self.k, self.g);
-        let (f_explicit, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
-        let f = f_given.unwrap_or(f_explicit);
+        let (f, df) = porosity;
         let (fs, kappa) = self.coalescence.effective(f.max(0.0));
         let sm = self.trial.sm - k * dev;
         let q = (self.trial.q - 3.0 * g * deq).max(0.0);
@@ -402,22 +446,31 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 y.r1,
                 y.m1,
                 [
-                    2.0 * y.p - k * y.d1[0] + y.d1[3] * dfs,
-                    -1.5 * q2 * y.s_hat - 3.0 * g * y.d1[1],
+                    2.0 * y.terms.p - k * y.d1[0] + y.d1[3] * dfs,
+                    -1.5 * q2 * y.terms.s_hat - 3.0 * g * y.d1[1],
                 ],
                 [y.d1[0], y.d1[1]],
             )
         };
+        let linear = y.terms.phi_ratio.abs() <= LINEAR_YIELD_RESIDUAL;
+        // d(Φ/(1 + q3 f*²)) = (1 + Φ/(1 + q3 f*²)) d(ln S − ln(1 + q3 f*²))
+        let (r2, w) = if linear {
+            (y.terms.phi_ratio, 1.0 + y.terms.phi_ratio)
+        } else {
+            (y.r2_log(), 1.0)
+        };
         ReducedEval {
-            r: Vector2::new(r1, y.r2),
+            r: Vector2::new(r1, r2),
+            linear,
+            phi_ratio: y.terms.phi_ratio,
             m: [m1, 1.0],
             j: Matrix2::new(
                 row1[0],
                 row1[1],
-                -k * y.d2[0] + y.d2[3] * dfs,
-                -3.0 * g * y.d2[1],
+                w * (-k * y.d2[0] + y.d2[3] * dfs),
+                w * (-3.0 * g * y.d2[1]),
             ),
-            b: Matrix2::new(b1[0], b1[1], y.d2[0], y.d2[1]),
+            b: Matrix2::new(b1[0], b1[1], w * y.d2[0], w * y.d2[1]),
             f,
             f_dev: df,
             fs,
@@ -458,6 +511,14 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 break;
             }
             let (f_old, r_old) = (e.f, e.r.norm());
+            let form = e.linear;
+            // In the quadratic regime an unclamped full Newton step leaves an error of order
+            // |R|² ≤ 1e-14 of the residual magnitudes, below TOLERANCE, so it is accepted
+            // without the confirming evaluation (one of the ~5 of a plastic step). Not when
+            // the consistent tangent is wanted: the Jacobian of the last evaluated iterate
+            // differs from the root's by O(|step|) ≲ 1e-7, which a Richardson check of the
+            // tangent and an onset location at 1e-9 of a step do see.
+            let quadratic = !self.confirm_root && e.converged(QUADRATIC_REGIME);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
@@ -466,34 +527,62 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 } else {
                     (deq + alpha * step[1]).clamp(0.0, self.deq_max)
                 };
-                let mut f_carried = None;
+                // (f, df/dΔε_v) at the new Δε_v when it is known exactly, else None
+                let mut known = None;
                 let mut dn = if log_f {
+                    // f ≤ cap here, so Δε_v ≤ its cap too (f grows with Δε_v)
                     let f_new = (f_old.ln() + alpha * step[0]).exp().min(self.cap_porosity);
-                    f_carried = Some(f_new);
-                    volumetric_of_porosity(self.update, self.trial.f, self.nucleated, f_new)
+                    let dn =
+                        volumetric_of_porosity(self.update, self.trial.f, self.nucleated, f_new);
+                    let (_, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
+                    known = Some((f_new, df));
+                    dn
                 } else {
-                    let mut dn = dev + alpha * step[0];
-                    // f ≥ 0 approached geometrically
-                    let (f_new, _) =
-                        explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
-                    if f_new < POROSITY_FLOOR_FRACTION * f_old {
-                        dn = volumetric_of_porosity(
+                    let dn = dev + alpha * step[0];
+                    let porosity = explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
+                    if porosity.0 < POROSITY_FLOOR_FRACTION * f_old {
+                        // f ≥ 0 approached geometrically
+                        volumetric_of_porosity(
                             self.update,
                             self.trial.f,
                             self.nucleated,
                             POROSITY_FLOOR_FRACTION * f_old,
-                        );
+                        )
+                    } else if porosity.0 > self.cap_porosity {
+                        // f* ≤ cap
+                        self.dev_cap()
+                    } else {
+                        known = Some(porosity);
+                        dn
                     }
-                    dn
                 };
-                // f* ≤ cap; normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
-                let clamped = dn.min(self.dev_cap).clamp(self.dev_lo, self.dev_hi);
+                // normality: Δε_v has the sign of σ_m,n+1 (that of σ_m,tr)
+                let clamped = dn.clamp(self.dev_lo, self.dev_hi);
                 if clamped != dn {
                     dn = clamped;
-                    f_carried = None;
+                    known = None;
                 }
-                let en = self.eval_with(dn, qn, f_carried);
-                if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
+                if alpha == 1.0 && quadratic && !log_f && (self.pinned || qn == deq + step[1]) {
+                    if let Some((f, f_dev)) = known {
+                        let (fs, kappa) = self.coalescence.effective(f.max(0.0));
+                        return Ok((
+                            dn,
+                            qn,
+                            ReducedEval {
+                                f,
+                                f_dev,
+                                fs,
+                                kappa,
+                                ..e
+                            },
+                        ));
+                    }
+                }
+                let porosity = known.unwrap_or_else(|| {
+                    explicit_porosity(self.update, self.trial.f, self.nucleated, dn)
+                });
+                let en = self.eval_with(dn, qn, porosity);
+                if en.norm_as(form) <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
                     dev = dn;
                     deq = qn;
                     e = en;
@@ -528,7 +617,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         let mut lo = 0.0_f64;
         let mut hi = (sm_tr / k).abs();
         if sign > 0.0 {
-            hi = hi.min(self.dev_cap);
+            hi = hi.min(self.dev_cap());
         } else {
             // compaction: keep f ≥ 0
             let floor = volumetric_of_porosity(self.update, self.trial.f, self.nucleated, 0.0);
@@ -716,8 +805,8 @@ where
                 yr.r1,
                 yr.m1,
                 [
-                    2.0 * yr.p - k * yr.d1[0] + yr.d1[3] * kd,
-                    -1.5 * q2 * yr.s_hat - 3.0 * g * yr.d1[1],
+                    2.0 * yr.terms.p - k * yr.d1[0] + yr.d1[3] * kd,
+                    -1.5 * q2 * yr.terms.s_hat - 3.0 * g * yr.d1[1],
                     yr.d1[2] * h + yr.d1[3] * ke,
                 ],
                 [yr.d1[0], yr.d1[1]],
@@ -737,7 +826,7 @@ where
             -dev / sy, -deq / sy,
         );
         Eval {
-            r: Vector3::new(r1, yr.r2, r3),
+            r: Vector3::new(r1, yr.r2_log(), r3),
             m: [m1, 1.0, m3],
             j,
             b,
@@ -962,7 +1051,7 @@ fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<
             return None;
         }
         let t = YieldTerms::new(q1, q2, q3, sm_limit, 0.0, sy, fs_limit);
-        if t.r_phi <= 0.0 {
+        if t.phi_ratio <= 0.0 {
             return None;
         }
     }

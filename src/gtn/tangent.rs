@@ -17,7 +17,6 @@ use crate::tensor::{self, Mandel, Mandel4};
 /// `n` is N = (3/2) s_tr/q_tr, or zero when q_tr = 0.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn consistent_tangent(
-    stiffness: &Mandel4,
     bulk: f64,
     shear: f64,
     q1: f64,
@@ -40,18 +39,28 @@ pub(crate) fn consistent_tangent(
         let sy2_phi_m = 3.0 * q1 * q2 * pl.fs * x.sinh() * pl.sy;
         2.0 * pl.dev / (sy2_phi_m + 6.0 * g * pl.dev)
     };
-    let i = tensor::identity();
-    let dv = a_v * k * i + b_v * 2.0 * g * n;
-    let dq = a_q * k * i + b_q * 2.0 * g * n;
-    let d = stiffness - 6.0 * g * g * r * tensor::deviatoric_projector()
-        + 4.0 * g * g * r * n * n.transpose()
-        - k * i * dv.transpose()
-        - 2.0 * g * n * dq.transpose();
-    if d.iter().all(|v| v.is_finite()) {
-        Ok(d)
-    } else {
-        Err(MaterialError::NonFinite("gtn consistent tangent"))
+    // C = λ I⊗I + 2G 𝟙 and P_dev = 𝟙 − I⊗I/3 collect D into five scalar coefficients,
+    //   D = α 𝟙 + β I⊗I + γ N⊗N + δ I⊗N + ε N⊗I,
+    // assembled in one pass (the matrix expression above builds five 6×6 temporaries).
+    let lame = k - 2.0 * g / 3.0;
+    let alpha = 2.0 * g - 6.0 * g * g * r;
+    let beta = lame + 2.0 * g * g * r - k * k * a_v;
+    let gamma = 4.0 * g * g * (r - b_q);
+    let delta = -2.0 * g * k * b_v;
+    let epsilon = -2.0 * g * k * a_q;
+    if ![alpha, beta, gamma, delta, epsilon]
+        .iter()
+        .all(|c| c.is_finite())
+    {
+        return Err(MaterialError::NonFinite("gtn consistent tangent"));
     }
+    let i = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+    Ok(Mandel4::from_fn(|row, col| {
+        let diagonal = if row == col { alpha } else { 0.0 };
+        diagonal
+            + i[row] * (beta * i[col] + delta * n[col])
+            + n[row] * (gamma * n[col] + epsilon * i[col])
+    }))
 }
 
 /// Continuum (rate) tangent at the end of a plastic step (theory A.7).
@@ -81,7 +90,7 @@ pub(crate) fn continuum_tangent<N: NucleationLaw>(
         return Ok(*stiffness);
     }
     let t = YieldTerms::new(q1, q2, q3, pl.sm, pl.q, pl.sy, pl.fs);
-    let dl = t.d_ln_s(q2, pl.sy);
+    let dl = t.d_ln_s(q2);
     let phi_q = dl[1];
     let phi_m = dl[0];
     let phi_sy = dl[2];

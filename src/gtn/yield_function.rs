@@ -23,9 +23,8 @@ const FAST_LIMIT: f64 = 300.0;
 pub(crate) struct YieldTerms {
     /// x = 3 q2 σ_m/(2 σ_y).
     pub x: f64,
-    /// ln S.
-    #[cfg_attr(not(test), allow(dead_code))]
-    pub ln_s: f64,
+    /// 1/σ_y (every derivative carries it; one division per evaluation).
+    pub inv_sy: f64,
     /// 1/S.
     pub inv_s: f64,
     /// â = (q/σ_y)²/S.
@@ -40,19 +39,23 @@ pub(crate) struct YieldTerms {
     pub p: f64,
     /// tanh x.
     pub tanh_x: f64,
-    /// The R_Φ residual ln S − ln(1 + q3 f*²).
-    pub r_phi: f64,
+    /// Φ/(1 + q3 f*²) = S/(1 + q3 f*²) − 1 (+∞ far outside in the log form).
+    pub phi_ratio: f64,
+    /// R_Φ when the log-sum-exp form was used (NaN in the direct form: see [`Self::r_phi`]).
+    r_phi_log: f64,
 }
 
 impl YieldTerms {
     /// Evaluates the terms. `fs` is f* ≥ 0, `sy` > 0, `q` ≥ 0.
     ///
     /// For |x| ≤ 300 (no overflow possible) the ratios are formed directly from one `exp`
-    /// and one `ln`; beyond, the log-sum-exp form below is used. Both are the same formulas.
+    /// (R_Φ then costs an `ln_1p` on demand); beyond, the log-sum-exp form below is used.
+    /// Both are the same formulas.
     #[inline]
     pub fn new(q1: f64, q2: f64, q3: f64, sm: f64, q: f64, sy: f64, fs: f64) -> Self {
-        let x = 1.5 * q2 * sm / sy;
-        let u = q / sy;
+        let inv_sy = 1.0 / sy;
+        let x = 1.5 * q2 * sm * inv_sy;
+        let u = q * inv_sy;
         if x.abs() <= FAST_LIMIT && (u > 1e-150 || fs > 1e-300) {
             let e = x.exp();
             let ei = 1.0 / e;
@@ -63,10 +66,9 @@ impl YieldTerms {
             let s = a + c;
             let inv_s = 1.0 / s;
             let shift = 1.0 + q3 * fs * fs;
-            let r_phi = (s / shift).ln();
             return Self {
                 x,
-                ln_s: r_phi + shift.ln(),
+                inv_sy,
                 inv_s,
                 a_hat: a * inv_s,
                 s_hat: 2.0 * q1 * fs * sh * inv_s,
@@ -74,15 +76,16 @@ impl YieldTerms {
                 c_f: 2.0 * q1 * ch * inv_s,
                 p: u * inv_s,
                 tanh_x: sh / ch,
-                r_phi,
+                phi_ratio: (s - shift) / shift,
+                r_phi_log: f64::NAN,
             };
         }
-        Self::new_log(q1, q3, x, u, fs)
+        Self::new_log(q1, q3, x, u, fs, inv_sy)
     }
 
     /// The overflow-free log-sum-exp evaluation (any x).
     #[cold]
-    fn new_log(q1: f64, q3: f64, x: f64, u: f64, fs: f64) -> Self {
+    fn new_log(q1: f64, q3: f64, x: f64, u: f64, fs: f64, inv_sy: f64) -> Self {
         let ax = x.abs();
         // ln cosh|x| = |x| + ln(1 + e^{−2|x|}) − ln 2, exact and overflow-free
         let ln_cosh = ax + (-2.0 * ax).exp().ln_1p() - std::f64::consts::LN_2;
@@ -113,7 +116,7 @@ impl YieldTerms {
         let r_phi = ln_s - (q3 * fs * fs).ln_1p();
         Self {
             x,
-            ln_s,
+            inv_sy,
             inv_s,
             a_hat,
             s_hat,
@@ -121,13 +124,30 @@ impl YieldTerms {
             c_f,
             p,
             tanh_x,
-            r_phi,
+            phi_ratio: r_phi.exp_m1(),
+            r_phi_log: r_phi,
         }
+    }
+
+    /// The residual R_Φ = ln S − ln(1 + q3 f*²) (zero where Φ = 0, ≈ |x| far outside).
+    #[inline]
+    pub fn r_phi(&self) -> f64 {
+        if self.r_phi_log.is_nan() {
+            self.phi_ratio.ln_1p()
+        } else {
+            self.r_phi_log
+        }
+    }
+
+    /// ln S = R_Φ + ln(1 + q3 f*²) (the return map needs only R_Φ).
+    #[cfg(test)]
+    pub fn ln_s(&self, q3: f64, fs: f64) -> f64 {
+        self.r_phi() + (q3 * fs * fs).ln_1p()
     }
 
     /// Φ = (1 + q3 f*²) expm1(R_Φ), the plain yield function of theory A.2 (may be +∞ far outside).
     pub fn phi(&self, q3: f64, fs: f64) -> f64 {
-        (1.0 + q3 * fs * fs) * self.r_phi.exp_m1()
+        (1.0 + q3 * fs * fs) * self.phi_ratio
     }
 
     /// ∂ln S/∂(σ_m, q, σ_y, f*).
@@ -136,11 +156,12 @@ impl YieldTerms {
     /// ∂lnS/∂σ_m = (3q2/(2σ_y)) ŝ,  ∂lnS/∂q = 2p/σ_y,  ∂lnS/∂σ_y = −(2â + x ŝ)/σ_y,  ∂lnS/∂f* = ĉ_f
     /// ```
     #[inline]
-    pub fn d_ln_s(&self, q2: f64, sy: f64) -> [f64; 4] {
+    pub fn d_ln_s(&self, q2: f64) -> [f64; 4] {
+        let w = self.inv_sy;
         [
-            1.5 * q2 / sy * self.s_hat,
-            2.0 * self.p / sy,
-            -(2.0 * self.a_hat + self.x * self.s_hat) / sy,
+            1.5 * q2 * w * self.s_hat,
+            2.0 * self.p * w,
+            -(2.0 * self.a_hat + self.x * self.s_hat) * w,
             self.c_f,
         ]
     }
@@ -152,11 +173,12 @@ impl YieldTerms {
     /// ∂ŝ/∂σ_y = −ĉ x/σ_y − ŝ ∂lnS/∂σ_y,  ∂ŝ/∂f* = ĉ_f (tanh x − ŝ)
     /// ```
     #[inline]
-    pub fn d_s_hat(&self, q2: f64, sy: f64, dl: &[f64; 4]) -> [f64; 4] {
+    pub fn d_s_hat(&self, q2: f64, dl: &[f64; 4]) -> [f64; 4] {
+        let w = self.inv_sy;
         [
-            1.5 * q2 / sy * (self.c_hat - self.s_hat * self.s_hat),
+            1.5 * q2 * w * (self.c_hat - self.s_hat * self.s_hat),
             -self.s_hat * dl[1],
-            -self.c_hat * self.x / sy - self.s_hat * dl[2],
+            -self.c_hat * self.x * w - self.s_hat * dl[2],
             self.c_f * (self.tanh_x - self.s_hat),
         ]
     }
@@ -167,11 +189,12 @@ impl YieldTerms {
     /// ∂p/∂σ_m = −p ∂lnS/∂σ_m,  ∂p/∂q = (1/S − 2p²)/σ_y,  ∂p/∂σ_y = −p/σ_y − p ∂lnS/∂σ_y,  ∂p/∂f* = −p ĉ_f
     /// ```
     #[inline]
-    pub fn d_p(&self, sy: f64, dl: &[f64; 4]) -> [f64; 4] {
+    pub fn d_p(&self, dl: &[f64; 4]) -> [f64; 4] {
+        let w = self.inv_sy;
         [
             -self.p * dl[0],
-            (self.inv_s - 2.0 * self.p * self.p) / sy,
-            -self.p / sy - self.p * dl[2],
+            (self.inv_s - 2.0 * self.p * self.p) * w,
+            -self.p * w - self.p * dl[2],
             -self.p * dl[3],
         ]
     }
@@ -199,9 +222,9 @@ mod tests {
             let phi = plain_phi(q, sm, qv, sy, fs);
             assert!((t.phi(q[2], fs) - phi).abs() < 1e-14 * (1.0 + phi.abs()));
             // partial derivatives of ln S against central differences
-            let dl = t.d_ln_s(q[1], sy);
-            let ds = t.d_s_hat(q[1], sy, &dl);
-            let dp = t.d_p(sy, &dl);
+            let dl = t.d_ln_s(q[1]);
+            let ds = t.d_s_hat(q[1], &dl);
+            let dp = t.d_p(&dl);
             let base = [sm, qv, sy, fs];
             let steps = [1e-6 * sy, 1e-6 * sy, 1e-6 * sy, 1e-7];
             for k in 0..4 {
@@ -218,7 +241,8 @@ mod tests {
                 let fd = |a: f64, b: f64| (a - b) / (2.0 * steps[k]);
                 let scale = [1.0 / sy, 1.0 / sy, 1.0 / sy, 1.0][k];
                 let tol = 1e-7 * scale.max(dl[k].abs());
-                assert!((fd(th.ln_s, tl.ln_s) - dl[k]).abs() < tol, "lnS k={k}");
+                let (ln_s_hi, ln_s_lo) = (th.ln_s(q[2], hi[3]), tl.ln_s(q[2], lo[3]));
+                assert!((fd(ln_s_hi, ln_s_lo) - dl[k]).abs() < tol, "lnS k={k}");
                 assert!((fd(th.s_hat, tl.s_hat) - ds[k]).abs() < 1e-7 * scale.max(ds[k].abs()));
                 if qv > 0.0 {
                     assert!(
@@ -243,16 +267,17 @@ mod tests {
             (0.0, 2e8, 0.05),
         ] {
             let fast = YieldTerms::new(q1, q2, q3, sm, q, sy, fs);
-            let slow = YieldTerms::new_log(q1, q3, 1.5 * q2 * sm / sy, q / sy, fs);
+            let slow = YieldTerms::new_log(q1, q3, 1.5 * q2 * sm / sy, q / sy, fs, 1.0 / sy);
             let pairs = [
-                (fast.r_phi, slow.r_phi),
+                (fast.r_phi(), slow.r_phi()),
+                (fast.phi_ratio, slow.phi_ratio),
                 (fast.a_hat, slow.a_hat),
                 (fast.s_hat, slow.s_hat),
                 (fast.c_hat, slow.c_hat),
                 (fast.c_f, slow.c_f),
                 (fast.p, slow.p),
                 (fast.tanh_x, slow.tanh_x),
-                (fast.ln_s, slow.ln_s),
+                (fast.ln_s(q3, fs), slow.ln_s(q3, fs)),
             ];
             for (k, (a, b)) in pairs.iter().enumerate() {
                 assert!(
@@ -269,11 +294,11 @@ mod tests {
         let (sy, sm) = (2.07e8_f64, 1.0e11_f64);
         assert!((1.5 * sm / sy).cosh().is_infinite());
         let t = YieldTerms::new(1.5, 1.0, 2.25, sm, 1e9, sy, 0.01);
-        assert!(t.r_phi.is_finite() && t.r_phi > 700.0);
+        assert!(t.r_phi().is_finite() && t.r_phi() > 700.0);
         assert!(t.s_hat.is_finite() && t.c_f.is_finite() && t.p.is_finite());
         assert_eq!(t.phi(2.25, 0.01), f64::INFINITY);
         let t = YieldTerms::new(1.5, 1.0, 2.25, -sm, 0.0, sy, 0.0);
-        assert!(t.r_phi.is_finite() && t.r_phi < 0.0);
+        assert!(t.r_phi().is_finite() && t.r_phi() < 0.0);
         assert!(t.c_f.is_finite());
         assert_eq!(t.s_hat, 0.0);
     }
