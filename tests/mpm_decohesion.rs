@@ -174,6 +174,27 @@ fn decohesion_cure_converges() {
 }
 
 #[test]
+fn energy_balance_closes_on_coarse_levels() {
+    // Issue 6: the balance residual is below 2 % at the coarse levels too (h = 1 and 0.5 mm
+    // of cases/mpm/flyer_plate_decohesion_elastic.toml; the finer ones are checked in
+    // decohesion_cure_converges). Before the contact kept the joined nodes single-velocity
+    // (src/mpm/contact.rs) the 1 mm level lost 4.2 %.
+    let r = run(&[1e-3, 5e-4], 30.0, 1e3).unwrap();
+    for l in &r.levels {
+        println!(
+            "h = {:e}: energy error max {:.3e}, final {:.3e}, D_dec {:.1} J/m²",
+            l.cell_size,
+            l.max_energy_error,
+            l.ledger.error(),
+            l.ledger.decohesion
+        );
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());
+        assert!(l.ledger.decohesion > 0.0);
+    }
+}
+
+#[test]
 fn onset_screen_matches_check() {
     // The per-step screen of the det-A trigger (one determinant on the fixed normal) must
     // give the margin of the full check (theory C.6: det A(n)/det A^e), along a Gurson

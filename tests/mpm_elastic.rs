@@ -138,7 +138,10 @@ fn elastic_impact_matches_exact_solution() {
 
 #[test]
 fn momentum_energy_and_contact_work() {
-    let cells = [1e-3, 5e-4, 2.5e-4, 1.25e-4];
+    // Down to 62.5 µm: the flyer's residual momentum converges more slowly since the contact
+    // stopped dissipating the impact (docs/notes/mpm3.md): 1.6 % of p0 at 125 µm, 0.74 % at
+    // 62.5 µm (before: 0.93 % at 125 µm).
+    let cells = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
     let levels = study(&cells);
     let p0 = RHO * H_F * V;
     let mut energy = Vec::new();
@@ -156,6 +159,10 @@ fn momentum_energy_and_contact_work() {
             l.ledger.viscous / l.ledger.initial_kinetic
         );
         assert!(l.interface_gap > 0.0);
+        // Issue 6: the balance closes to 2 % at every level, the coarsest included, at every
+        // instant (max over the run) and at the end.
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());
         energy.push(l.max_energy_error);
     }
     let fine = &levels[cells.len() - 1];

@@ -192,10 +192,19 @@ fn gurson_spall_window_localizes() {
             fm,
             l.max_energy_error
         );
+        // Issue 6: the energy balance closes to 2 % at every level, the coarsest included
+        // (max over the run and at the end).
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());
     }
     let n = r.levels.len();
     assert!(f_max.windows(2).all(|w| w[1] > w[0]), "{f_max:?}");
-    assert!(f_max[n - 1] > 0.5 && f_max[0] < 0.05, "{f_max:?}");
+    // The peak porosity grows more than tenfold from the coarsest to the finest level (0.011 →
+    // 0.49; 0.53 before the contact stopped dissipating the impact, docs/notes/mpm3.md).
+    assert!(
+        f_max[n - 1] > 10.0 * f_max[0] && f_max[0] < 0.05,
+        "{f_max:?}"
+    );
     // The two finest levels spall (a pullback), with strengths of GPa order: the compacted
     // voids need σ_m ~ (2/3) σ_y ln(1/f) to regrow (theory B.5); the coarse levels do not.
     assert!(r.levels[0].signal.pullback_velocity.is_none());

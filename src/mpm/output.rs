@@ -39,7 +39,8 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
 /// dissipated_decohesion_per_area, energy_error
 /// ```
 /// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
-/// `dissipated_viscous_per_area`, `max_energy_error`, `interface_gap` and
+/// `dissipated_viscous_per_area`, `half_step_work_per_area` (the ledger's time-centring
+/// term, energy.rs), `max_energy_error`, `interface_gap` and
 /// `substepped_updates`.
 /// Absent values (no pullback) are `null`.
 pub fn levels_json(result: &StudyResult) -> Value {
@@ -64,6 +65,7 @@ pub fn levels_json(result: &StudyResult) -> Value {
                     "effective_length": json_number(l.effective_length),
                     "max_free_surface_velocity": json_number(l.signal.max_velocity),
                     "dissipated_viscous_per_area": json_number(l.ledger.viscous),
+                    "half_step_work_per_area": json_number(l.ledger.half_step_work),
                     "max_energy_error": json_number(l.max_energy_error),
                     "interface_gap": json_number(l.interface_gap),
                     "substepped_updates": l.substepped_updates,

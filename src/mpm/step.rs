@@ -4,13 +4,25 @@
 //! velocities, per step of size Δt, with `S_ip`, `G_ip = ∂S_ip/∂x` evaluated once at the
 //! start-of-step positions:
 //! ```text
-//! 1. P2G per body b:  m_i = Σ S_ip m_p,  p_i = Σ S_ip m_p v_p,  f_i = −Σ V_p σ11_p G_ip
-//! 2. grid update:     p_i ← p_i + Δt f_i;   contact (contact.rs) on the updated momenta
-//! 3. G2P:             v_p ← v_p + Σ S_ip (v_i^new − v_i^old),   x_p ← x_p + Δt Σ S_ip v_i^new
-//! 4. MUSL remap:      p_i = Σ S_ip m_p v_p (updated), contact again,  v_i = p_i/m_i
+//! 1. P2G per body b:  m_i = Σ S_ip m_p,  p_i^old = Σ S_ip m_p v_p,  f_i = −Σ V_p σ11_p G_ip
+//! 2. grid update:     p_i = p_i^old + Δt f_i;   contact (contact.rs) joins the approaching
+//!                     nodes J of the updated momenta, and joins p^old on the same nodes J
+//! 3. G2P:             v_p ← v_p + Σ S_ip (v_i − v_i^old),   x_p ← x_p + Δt Σ S_ip v_i
+//! 4. MUSL remap:      p_i = Σ S_ip m_p v_p (updated), joined on J,  v_i = p_i/m_i
 //! 5. stress:          ΔF11 = F11 Δt Σ G_ip v_i,  Δε = (ΔF11, 0, 0, 0, 0, 0),
 //!                     state ← behaviour.update(state, Δε),  F11 ← F11 + ΔF11
 //! ```
+//! Contact: a joined node is one single-velocity node for the whole step (reference,
+//! update and remap on the same set J). Then, for a fixed stencil, the step's energy change is
+//! ```text
+//! ΔE_kin + ΔW = −½ Δt² aᵀ M_c a + ½ Σ_p V0_p Δσ_p ΔF11_p      (a_i = f_i/m_i, M_c consistent mass)
+//! ```
+//! second order in Δt, as for a single-field grid: the contact does no work. Measuring the
+//! FLIP increment from each body's own old velocity instead (the previous version) hands the
+//! particles the impulse that equalises the two fields at the node — a perfectly inelastic
+//! collision of the node's masses that removed 6.7 % of the impact energy at h = 1 mm in the
+//! first step, independently of Δt (docs/notes/mpm3.md). Deciding the remap's contact anew
+//! (instead of reusing J) added a further 1 % loss in the step where the bodies separate.
 //! Why MUSL: the strain increment is computed from the velocities of the *updated* particle
 //! momenta, so a node that carries a tiny mass (a particle just entering a cell, the free
 //! surface) never feeds its poorly determined `p_i/m_i` from step 2 into the stress update;
@@ -63,6 +75,10 @@ pub struct Simulation<'a, B: Behaviour> {
     pub max_cell_fraction: f64,
     /// Constitutive updates that needed substepping (see [`update_with_substeps`]).
     pub substepped_updates: usize,
+    /// Nodes joined by the contact in the last step.
+    joined: Vec<bool>,
+    /// Half the internal work of the last step (see [`EnergyLedger::half_step_work`]).
+    half_step_work: f64,
     initial_kinetic: f64,
     plastic: f64,
     decohesion: f64,
@@ -161,6 +177,8 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             steps: 0,
             max_cell_fraction: 0.0,
             substepped_updates: 0,
+            joined: vec![false; grid.nodes],
+            half_step_work: 0.0,
             initial_kinetic,
             plastic: 0.0,
             decohesion: 0.0,
@@ -260,6 +278,7 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             plastic: self.plastic,
             decohesion: self.decohesion,
             viscous: self.viscous,
+            half_step_work: self.half_step_work,
         }
     }
 
@@ -326,7 +345,15 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             }
         }
         let [flyer, target] = &mut self.fields;
-        contact::resolve(flyer, target);
+        contact::resolve(flyer, target, &mut self.joined);
+        let [old_flyer, old_target] = &mut self.old_momentum;
+        contact::join(
+            &flyer.mass,
+            &target.mass,
+            old_flyer,
+            old_target,
+            &self.joined,
+        );
         // 3. grid to particles (FLIP velocity, position from the updated grid velocity).
         for p in 0..n {
             let b = self.particles.body[p];
@@ -378,8 +405,15 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             }
         }
         let [flyer, target] = &mut self.fields;
-        contact::resolve(flyer, target);
+        contact::join(
+            &flyer.mass,
+            &target.mass,
+            &mut flyer.momentum,
+            &mut target.momentum,
+            &self.joined,
+        );
         // 5. strain increments and constitutive updates.
+        let mut work = 0.0;
         for p in 0..n {
             let b = self.particles.body[p];
             let st = self.stencils[p];
@@ -415,12 +449,18 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
                 self.scene
                     .viscous_stress(self.density / new_stretch, h, self.wave_speed, grad_v);
             self.particles.stretch[p] = new_stretch;
+            // Internal work of the step at the end-of-step stresses (the forces of the next
+            // step), for the ledger's time-centring term.
+            work += v0
+                * (self.behaviour.stress(&up.state)[0] + self.particles.viscous_stress[p])
+                * d_stretch;
             self.particles.state[p] = up.state;
             self.particles.plastic_dissipation[p] += v0 * up.plastic_dissipation;
             self.particles.decohesion_dissipation[p] += v0 * up.decohesion_dissipation;
             self.plastic += v0 * up.plastic_dissipation;
             self.decohesion += v0 * up.decohesion_dissipation;
         }
+        self.half_step_work = 0.5 * work;
         self.time += dt;
         self.steps += 1;
         Ok(())
