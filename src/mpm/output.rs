@@ -4,7 +4,8 @@
 //!   velocity sweep adds a fourth column `impact_velocity`;
 //! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs;
 //! - `profiles.csv`: final-state `impact_velocity,cell_size,body,x,stress,porosity,
-//!   matrix_plastic_strain,failed` per particle;
+//!   matrix_plastic_strain,failed,decohesion_dissipation` per particle (the last in J/m²:
+//!   the particle's share of D_dec; > 0 marks a started crack);
 //! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm).
 //!
 //! The `levels` array for `summary.json` is returned, not written: the caller adds it to the
@@ -122,6 +123,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
         "porosity",
         "matrix_plastic_strain",
         "failed",
+        "decohesion_dissipation",
     ]);
     for l in &result.levels {
         let p = &l.profile;
@@ -135,6 +137,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
                 p.porosity[i],
                 p.matrix_plastic_strain[i],
                 if p.failed[i] { 1.0 } else { 0.0 },
+                p.decohesion_dissipation[i],
             ]);
         }
     }

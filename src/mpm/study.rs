@@ -35,6 +35,8 @@ pub struct Profile {
     pub matrix_plastic_strain: Vec<f64>,
     /// Whether the particle has failed (carries no stress).
     pub failed: Vec<bool>,
+    /// Decohesion dissipation of the particle per unit area (J/m²); > 0 once its crack started.
+    pub decohesion_dissipation: Vec<f64>,
 }
 
 /// The result of one level (one cell size, one impact velocity).
@@ -127,6 +129,7 @@ pub fn run_level<B: Behaviour>(
         porosity: p.state.iter().map(|s| b.porosity(s)).collect(),
         matrix_plastic_strain: p.state.iter().map(|s| b.matrix_plastic_strain(s)).collect(),
         failed: p.state.iter().map(|s| b.failed(s)).collect(),
+        decohesion_dissipation: p.decohesion_dissipation.clone(),
     };
     Ok(LevelResult {
         impact_velocity,
