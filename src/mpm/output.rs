@@ -4,7 +4,8 @@
 //!   velocity sweep adds a fourth column `impact_velocity`;
 //! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs;
 //! - `profiles.csv`: final-state `impact_velocity,cell_size,body,x,stress,porosity,
-//!   matrix_plastic_strain,failed` per particle;
+//!   matrix_plastic_strain,failed,decohesion_dissipation` per particle (the last in J/m²:
+//!   the particle's share of D_dec; > 0 marks a started crack);
 //! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm).
 //!
 //! The `levels` array for `summary.json` is returned, not written: the caller adds it to the
@@ -39,7 +40,8 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
 /// dissipated_decohesion_per_area, energy_error
 /// ```
 /// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
-/// `dissipated_viscous_per_area`, `max_energy_error`, `interface_gap` and
+/// `dissipated_viscous_per_area`, `half_step_work_per_area` (the ledger's time-centring
+/// term, energy.rs), `max_energy_error`, `interface_gap` and
 /// `substepped_updates`.
 /// Absent values (no pullback) are `null`.
 pub fn levels_json(result: &StudyResult) -> Value {
@@ -64,6 +66,7 @@ pub fn levels_json(result: &StudyResult) -> Value {
                     "effective_length": json_number(l.effective_length),
                     "max_free_surface_velocity": json_number(l.signal.max_velocity),
                     "dissipated_viscous_per_area": json_number(l.ledger.viscous),
+                    "half_step_work_per_area": json_number(l.ledger.half_step_work),
                     "max_energy_error": json_number(l.max_energy_error),
                     "interface_gap": json_number(l.interface_gap),
                     "substepped_updates": l.substepped_updates,
@@ -120,6 +123,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
         "porosity",
         "matrix_plastic_strain",
         "failed",
+        "decohesion_dissipation",
     ]);
     for l in &result.levels {
         let p = &l.profile;
@@ -133,6 +137,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
                 p.porosity[i],
                 p.matrix_plastic_strain[i],
                 if p.failed[i] { 1.0 } else { 0.0 },
+                p.decohesion_dissipation[i],
             ]);
         }
     }
