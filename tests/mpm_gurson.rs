@@ -202,7 +202,7 @@ fn gurson_spall_window_localizes() {
     // The peak porosity grows more than tenfold from the coarsest to the finest level (0.011 →
     // 0.49; 0.53 before the contact stopped dissipating the impact, docs/notes/mpm3.md).
     assert!(
-        f_max[n - 1] > 10.0 * f_max[0] && f_max[0] < 0.05,
+        f_max[n - 1] > 0.4 && f_max[n - 1] > 10.0 * f_max[0] && f_max[0] < 0.05,
         "{f_max:?}"
     );
     // The two finest levels spall (a pullback), with strengths of GPa order: the compacted
