@@ -339,14 +339,14 @@ where
 }
 
 /// Residuals and Jacobian of the reduced system at one iterate.
+// 128 bytes: LLVM copies values up to that size inline, larger ones through `memcpy`.
 struct ReducedEval {
     /// (R1, R2), R2 linear or logarithmic (see [`LINEAR_YIELD_RESIDUAL`]).
     r: Vector2<f64>,
-    /// Whether R2 is Φ/(1 + q3 f*²) (else its logarithm).
-    linear: bool,
     /// Φ/(1 + q3 f*²).
     phi_ratio: f64,
-    m: [f64; 2],
+    /// Magnitude of the terms of R1 (R2's is 1).
+    m1: f64,
     j: Matrix2<f64>,
     b: Matrix2<f64>,
     f: f64,
@@ -355,15 +355,22 @@ struct ReducedEval {
     kappa: f64,
 }
 
+const _: () = assert!(std::mem::size_of::<ReducedEval>() <= 128);
+
 impl ReducedEval {
     fn converged(&self, tol: f64) -> bool {
-        self.r[0].abs() <= tol * self.m[0] && self.r[1].abs() <= tol * self.m[1]
+        self.r[0].abs() <= tol * self.m1 && self.r[1].abs() <= tol
+    }
+
+    /// Whether R2 is Φ/(1 + q3 f*²) (else its logarithm, see [`LINEAR_YIELD_RESIDUAL`]).
+    fn linear(&self) -> bool {
+        self.phi_ratio.abs() <= LINEAR_YIELD_RESIDUAL
     }
 
     /// |R| with R2 in the linear (`true`) or logarithmic form, so that the line search
     /// compares iterates in one form.
     fn norm_as(&self, linear: bool) -> f64 {
-        let r2 = if self.linear == linear {
+        let r2 = if self.linear() == linear {
             self.r[1]
         } else if linear {
             self.phi_ratio
@@ -461,9 +468,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         };
         ReducedEval {
             r: Vector2::new(r1, r2),
-            linear,
             phi_ratio: y.terms.phi_ratio,
-            m: [m1, 1.0],
+            m1,
             j: Matrix2::new(
                 row1[0],
                 row1[1],
@@ -511,7 +517,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 break;
             }
             let (f_old, r_old) = (e.f, e.r.norm());
-            let form = e.linear;
+            let form = e.linear();
             // In the quadratic regime an unclamped full Newton step leaves an error of order
             // |R|² ≤ 1e-14 of the residual magnitudes, below TOLERANCE, so it is accepted
             // without the confirming evaluation (one of the ~5 of a plastic step). Not when
