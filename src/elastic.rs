@@ -44,7 +44,7 @@ impl Behaviour for Elastic {
         strain_increment: &Mandel,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<Mandel>, MaterialError> {
-        if !strain_increment.iter().all(|v| v.is_finite()) {
+        if !crate::tensor::is_finite(strain_increment) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
         if tangents.consistent.is_some() || tangents.continuum.is_some() {

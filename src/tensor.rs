@@ -72,6 +72,16 @@ pub fn identity() -> Mandel {
     Mandel::new(1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
 }
 
+/// True when every component is finite (no NaN, no ±∞).
+///
+/// Without short-circuit: six independent exponent tests and an `and`, which the compiler
+/// keeps branch-free on the kernels' hot paths (`all` stops at the first failure, one branch
+/// per component).
+#[inline]
+pub fn is_finite(a: &Mandel) -> bool {
+    a.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
 /// Trace `tr a = a11 + a22 + a33`.
 #[inline]
 pub fn trace(a: &Mandel) -> f64 {
@@ -228,6 +238,19 @@ mod tests {
 
     fn sample() -> Mandel {
         from_components([1.0, -2.0, 0.5, 0.3, -0.7, 1.1])
+    }
+
+    #[test]
+    fn is_finite_works() {
+        let mut a = from_components([1e300, -1e300, 1e300, 1e300, 0.0, -3.0]);
+        assert!(is_finite(&a));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            a[4] = bad;
+            assert!(!is_finite(&a));
+        }
+        a[4] = f64::INFINITY;
+        a[5] = f64::NEG_INFINITY;
+        assert!(!is_finite(&a));
     }
 
     #[test]

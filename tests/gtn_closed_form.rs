@@ -167,8 +167,11 @@ fn pure_shear_plateau_works() {
         let tau = pure_shear_plateau(p.yield_stress, q[0], q[2], p.porosity);
         let de = tensor::from_components([0.0, 0.0, 0.0, 0.0, 0.0, 2e-4]);
         let mut s = b.initial_state();
+        let mut dissipated = 0.0;
         for i in 0..50 {
-            s = b.update(&s, &de, Tangents::NONE).unwrap().state;
+            let u = b.update(&s, &de, Tangents::NONE).unwrap();
+            dissipated += u.plastic_dissipation;
+            s = u.state;
             if i > 10 {
                 assert!((tensor::component(&s.stress, 0, 1) - tau).abs() <= 1e-12 * tau);
             }
@@ -176,10 +179,14 @@ fn pure_shear_plateau_works() {
             // σ_m = 0 up to the rounding of tr(σ)/3 itself
             assert!(tensor::mean(&s.stress).abs() <= 1e-15 * tau);
         }
-        // the plastic shear strain equals √3 Δε_q-sum and matches the applied shear beyond yield
-        let gamma_p = 2.0 * tensor::component(&s.plastic_strain, 0, 1);
+        // all plastic flow happens on the plateau, so the dissipation σ:Δε_p summed over the
+        // steps is τ γ_p with γ_p = γ − τ/G the applied engineering shear beyond the elastic part
         let gamma = 2.0 * 50.0 * 2e-4;
-        assert!((gamma_p - (gamma - tau / p.elasticity.shear())).abs() < 1e-12);
+        let expected = tau * (gamma - tau / p.elasticity.shear());
+        assert!(
+            (dissipated - expected).abs() <= 1e-11 * expected,
+            "{dissipated} vs {expected}"
+        );
     }
     let t = pure_shear_plateau(2070.0, 1.5, 2.25, 0.01);
     assert!((t - 1177.19).abs() < 0.005);
@@ -256,7 +263,6 @@ fn frame_invariance_works() {
         .state;
     let mut s_rot = s;
     s_rot.stress = qr * s.stress;
-    s_rot.plastic_strain = qr * s.plastic_strain;
     let mut t_u = TangentStore::default();
     let u = b.update(&s, &de, t_u.slots(TangentRequest::BOTH)).unwrap();
     let mut t_ur = TangentStore::default();

@@ -44,7 +44,6 @@ fn check_state(p: &GtnParameters, s: &GtnState, what: &str) {
         s.stress.iter().all(|v| v.is_finite()),
         "{what}: stress {s:?}"
     );
-    assert!(s.plastic_strain.iter().all(|v| v.is_finite()), "{what}");
     assert!(s.matrix_plastic_strain.is_finite(), "{what}");
     assert!(
         (0.0..1.0).contains(&s.porosity),
@@ -75,7 +74,6 @@ impl BehaviourVisitor for Run {
             // the generic visitor only sees B::State; round-trip through Debug-free accessors
             out.push(GtnState {
                 stress: b.stress(&s),
-                plastic_strain: Mandel::zeros(),
                 matrix_plastic_strain: b.matrix_plastic_strain(&s),
                 porosity: b.porosity(&s),
                 failed: b.failed(&s),
@@ -187,7 +185,6 @@ fn coalescence_to_failure_and_beyond_works() {
                 out.push((
                     GtnState {
                         stress: b.stress(&s),
-                        plastic_strain: Mandel::zeros(),
                         matrix_plastic_strain: b.matrix_plastic_strain(&s),
                         porosity: b.porosity(&s),
                         failed: b.failed(&s),
@@ -382,14 +379,6 @@ fn mpm_nucleation_state() -> GtnState {
             0.0,
             0.0,
         ]),
-        plastic_strain: tensor::from_components([
-            -0.010758756641925079,
-            0.0003542105168513014,
-            0.0003542105168513014,
-            0.0,
-            0.0,
-            0.0,
-        ]),
         matrix_plastic_strain: 0.10561419606012401,
         porosity: 4.704274480466307e-6,
         failed: false,
@@ -497,7 +486,6 @@ fn nucleation_near_closed_voids_scan_works() {
                 for ratio in [-0.156, 0.5] {
                     let start = GtnState {
                         stress: tensor::from_components([1.0, ratio, ratio, 0.0, 0.0, 0.0]),
-                        plastic_strain: Mandel::zeros(),
                         matrix_plastic_strain: em,
                         porosity: f,
                         failed: false,

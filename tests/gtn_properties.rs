@@ -63,7 +63,6 @@ impl BehaviourVisitor for Check {
         let mut s = b.initial_state();
         let as_gtn = |b: &B, s: &B::State| GtnState {
             stress: b.stress(s),
-            plastic_strain: Mandel::zeros(),
             matrix_plastic_strain: b.matrix_plastic_strain(s),
             porosity: b.porosity(s),
             failed: b.failed(s),

@@ -19,7 +19,7 @@ use crate::error::{MaterialError, ParameterError};
 use crate::material::{
     Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents, Update,
 };
-use crate::tensor::{Mandel, Mandel4};
+use crate::tensor::{self, Mandel, Mandel4};
 use nalgebra::Vector3;
 
 /// Outcome of an onset check at the end of a bulk step.
@@ -484,7 +484,7 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         strain_increment: &Mandel,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<Self::State>, MaterialError> {
-        if !strain_increment.iter().all(|v| v.is_finite()) {
+        if !tensor::is_finite(strain_increment) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
         let elasticity = self.bulk.elasticity();

@@ -201,10 +201,10 @@ pub fn crack_update(
     effective_length: f64,
     tangent: bool,
 ) -> Result<CrackUpdate, MaterialError> {
-    if !strain_increment.iter().all(|v| v.is_finite()) {
+    if !tensor::is_finite(strain_increment) {
         return Err(MaterialError::NonFinite("strain increment"));
     }
-    if !stress.iter().all(|v| v.is_finite()) {
+    if !tensor::is_finite(stress) {
         return Err(MaterialError::NonFinite("stress"));
     }
     if !(effective_length.is_finite() && effective_length > 0.0) {
@@ -324,7 +324,7 @@ pub fn crack_update(
     };
     let tau_end = tensor::traction(&new_stress, &n);
     let dissipation = 0.5 * (tau_start + tau_end).dot(&jump_dc) / le;
-    if !new_stress.iter().all(|v| v.is_finite()) || !dissipation.is_finite() {
+    if !tensor::is_finite(&new_stress) || !dissipation.is_finite() {
         return Err(MaterialError::NonFinite("crack update"));
     }
     let tangent = tangent.then(|| {

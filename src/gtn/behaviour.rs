@@ -85,10 +85,11 @@ fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, u2: f64, sy: f64, fs: f6
 /// State of a GTN material point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GtnState {
-    /// Stress σ (Pa).
+    /// Stress σ (Pa). The plastic strain is not stored: with the additive small-strain split it
+    /// is ε_p = ε − C⁻¹:σ, and every caller holds ε (for a failed point that is all strain that
+    /// is not elastic). Keeping the state minimal keeps an `Update` below the 128 bytes that
+    /// are copied inline, which was a quarter of an elastic update.
     pub stress: Mandel,
-    /// Plastic strain ε_p (for a failed point, all strain that is not elastic).
-    pub plastic_strain: Mandel,
     /// Matrix equivalent plastic strain ε_M.
     pub matrix_plastic_strain: f64,
     /// Porosity f.
@@ -257,7 +258,6 @@ where
         Update {
             state: GtnState {
                 stress: Mandel::zeros(),
-                plastic_strain: state.plastic_strain + de + el.strain(&state.stress),
                 matrix_plastic_strain: em.max(state.matrix_plastic_strain),
                 porosity: self.cap_porosity.max(state.porosity),
                 failed: true,
@@ -292,7 +292,6 @@ where
         Update {
             state: GtnState {
                 stress,
-                plastic_strain: state.plastic_strain + dep,
                 matrix_plastic_strain: state.matrix_plastic_strain,
                 porosity: f,
                 failed: true,
@@ -322,7 +321,6 @@ where
     fn initial_state(&self) -> GtnState {
         GtnState {
             stress: Mandel::zeros(),
-            plastic_strain: Mandel::zeros(),
             matrix_plastic_strain: 0.0,
             porosity: self.params.porosity,
             failed: false,
@@ -341,10 +339,10 @@ where
         de: &Mandel,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<GtnState>, MaterialError> {
-        if !de.iter().all(|v| v.is_finite()) {
+        if !tensor::is_finite(de) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
-        if !(state.stress.iter().all(|v| v.is_finite())
+        if !(tensor::is_finite(&state.stress)
             && state.porosity.is_finite()
             && state.matrix_plastic_strain.is_finite())
         {
@@ -415,7 +413,6 @@ where
         };
         let ratio = if q_tr > 0.0 { pl.q / q_tr } else { 0.0 };
         let stress = pl.sm * tensor::identity() + ratio * s_tr;
-        let dep = (pl.dev / 3.0) * tensor::identity() + pl.deq * n;
         if let Some(d) = tangents.consistent {
             *d = tangent::consistent_tangent(k, g, p.q1, p.q2, &n, q_tr, &pl)?;
         }
@@ -434,7 +431,6 @@ where
         Ok(Update {
             state: GtnState {
                 stress,
-                plastic_strain: state.plastic_strain + dep,
                 matrix_plastic_strain: pl.em,
                 // compacted below 1e-100 the voids are closed: von Mises from here on
                 porosity: if pl.f < return_map::CLOSED_POROSITY {

@@ -147,7 +147,6 @@ mod tests {
             &params(),
             &GtnState {
                 stress: crate::tensor::identity() * 0.0,
-                plastic_strain: Default::default(),
                 matrix_plastic_strain: 0.0,
                 porosity: 0.01,
                 failed: false,
