@@ -6,6 +6,7 @@
 
 pub mod plot;
 
+use rayon::prelude::*;
 use std::fmt;
 use std::fs;
 use std::io::Write;
@@ -139,23 +140,38 @@ impl Table {
         ));
         w.write_record(&self.columns).map_err(|e| e.to_string())?;
         let mut out = w.into_inner().map_err(|e| e.to_string())?;
-        let mut buf = ryu::Buffer::new();
-        for row in &self.rows {
-            for (k, v) in row.iter().enumerate() {
-                if k > 0 {
-                    out.push(b',');
-                }
-                match v {
-                    // Zeros are common (free shear components, absent effects): skip ryu.
-                    Some(x) if *x == 0.0 && x.is_sign_positive() => out.extend_from_slice(b"0.0"),
-                    Some(x) if x.is_finite() => {
-                        out.extend_from_slice(buf.format_finite(*x).as_bytes())
+        // Formatting dominates the output of a long run (10⁴ rows × 21 columns: ~10 ms), and
+        // chunks of rows format independently: both cores share it, in row order.
+        let chunks: Vec<Vec<u8>> = self
+            .rows
+            .par_chunks(CSV_ROWS_PER_TASK)
+            .map(|rows| {
+                let mut out = Vec::with_capacity(22 * self.columns.len() * rows.len());
+                let mut buf = ryu::Buffer::new();
+                for row in rows {
+                    for (k, v) in row.iter().enumerate() {
+                        if k > 0 {
+                            out.push(b',');
+                        }
+                        match v {
+                            // Zeros are common (free shear components, absent effects).
+                            Some(x) if *x == 0.0 && x.is_sign_positive() => {
+                                out.extend_from_slice(b"0.0")
+                            }
+                            Some(x) if x.is_finite() => {
+                                out.extend_from_slice(buf.format_finite(*x).as_bytes())
+                            }
+                            Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
+                            None => {}
+                        }
                     }
-                    Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
-                    None => {}
+                    out.push(b'\n');
                 }
-            }
-            out.push(b'\n');
+                out
+            })
+            .collect();
+        for chunk in &chunks {
+            out.extend_from_slice(chunk);
         }
         Ok(out)
     }
@@ -166,6 +182,9 @@ impl Table {
         atomic_write(path, &bytes)
     }
 }
+
+/// Rows one formatting task takes (small tables stay on one thread).
+const CSV_ROWS_PER_TASK: usize = 2048;
 
 /// Writes a JSON value, pretty-printed, atomically.
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), ReportError> {
