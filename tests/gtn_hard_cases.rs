@@ -517,3 +517,48 @@ fn nucleation_near_closed_voids_scan_works() {
     // most updates are smooth enough for the finite-difference check
     assert!(checked > 1000, "only {checked} tangents checked");
 }
+
+/// A known failure, found by a 30,000-case run of `gtn_properties` (present since at least
+/// bed1429, so not a regression of the speed work): a softening matrix (H = −0.5 GPa) with
+/// Chu–Needleman nucleation, f0 = 2.8 %, and one large compressive-shear increment
+/// (|Δε| ≈ 0.09) from a virgin state. The 3×3 return map and its fallbacks stall at
+/// |R| = 2.9 instead of converging or failing the point. Run with `--ignored`; remove the
+/// `ignore` once the full-system fallback brackets this case.
+#[test]
+#[ignore = "known failure of the 3x3 return map (docs/notes/gtn.md)"]
+fn softening_nucleation_large_step_converges() {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        10f64.powf(-1.5489252301467114),
+    );
+    p.hardening_modulus = -5e8;
+    p.nucleation = Some(Nucleation {
+        volume_fraction: 0.04,
+        mean_strain: 0.05,
+        deviation: 0.02,
+    });
+    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
+    let small = tensor::from_components([
+        0.0,
+        0.0,
+        1.56799742636606e-6,
+        0.0,
+        0.0,
+        -4.333773211465842e-7,
+    ]);
+    let large = tensor::from_components([
+        -0.043314230506743094,
+        -0.04035455659813471,
+        0.05139199095868523,
+        -0.022595884689474762,
+        0.04075137789372086,
+        0.0,
+    ]);
+    let s = b
+        .update(&b.initial_state(), &small, Tangents::NONE)
+        .unwrap()
+        .state;
+    let u = b.update(&s, &large, Tangents::NONE);
+    assert!(u.is_ok(), "{:?}", u.unwrap_err());
+}
