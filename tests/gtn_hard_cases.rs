@@ -524,9 +524,12 @@ fn nucleation_near_closed_voids_scan_works() {
 /// (|Δε| ≈ 0.09) from a virgin state. The 3×3 return map and its fallbacks stall at
 /// |R| = 2.9 instead of converging or failing the point. Run with `--ignored`; remove the
 /// `ignore` once the full-system fallback brackets this case.
-#[test]
-#[ignore = "known failure of the 3x3 return map (docs/notes/gtn.md)"]
-fn softening_nucleation_large_step_converges() {
+/// The material and the two increments of the known 3×3 stall below.
+fn softening_nucleation_case() -> (
+    Gtn<LinearHardening, NoCoalescence, ChuNeedleman>,
+    Mandel,
+    Mandel,
+) {
     let mut p = GtnParameters::gurson(
         IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
         2.07e8,
@@ -555,10 +558,41 @@ fn softening_nucleation_large_step_converges() {
         0.04075137789372086,
         0.0,
     ]);
+    (b, small, large)
+}
+
+#[test]
+#[ignore = "known failure of the 3x3 return map (docs/notes/gtn.md)"]
+fn softening_nucleation_large_step_converges() {
+    let (b, small, large) = softening_nucleation_case();
     let s = b
         .update(&b.initial_state(), &small, Tangents::NONE)
         .unwrap()
         .state;
     let u = b.update(&s, &large, Tangents::NONE);
     assert!(u.is_ok(), "{:?}", u.unwrap_err());
+}
+
+/// What the drivers do with that stall: halving the increment (the point driver's step cut,
+/// the MPM's substeps) integrates it, with a non-negative dissipation in every piece.
+#[test]
+fn softening_nucleation_large_step_converges_when_cut() {
+    let (b, small, large) = softening_nucleation_case();
+    let s0 = b
+        .update(&b.initial_state(), &small, Tangents::NONE)
+        .unwrap()
+        .state;
+    let pieces = (0..8).map(|k| 1usize << k).find(|&n| {
+        let mut s = s0;
+        (0..n).all(
+            |_| match b.update(&s, &(large / n as f64), Tangents::NONE) {
+                Ok(u) if u.plastic_dissipation >= 0.0 => {
+                    s = u.state;
+                    true
+                }
+                _ => false,
+            },
+        )
+    });
+    assert!(matches!(pieces, Some(n) if n > 1), "{pieces:?}");
 }
