@@ -46,7 +46,7 @@ impl TangentRequest {
 /// A caller requests a tangent by lending its storage; the behaviour writes `dσ/dε` there and
 /// leaves absent slots alone. MFront's behaviours write the driver's `Dt` the same way. An
 /// update asked for no tangent therefore moves no 6×6 matrix: the [`Update`] it returns
-/// holds only the state and the dissipation (136 bytes for GTN, against 728 when the update
+/// holds only the state and the dissipation (88 bytes for GTN, against 728 when the update
 /// returned two optional tangents by value, which cost a quarter of an elastic GTN update).
 ///
 /// ```text

@@ -98,6 +98,9 @@ pub struct GtnState {
     pub failed: bool,
 }
 
+// An update is copied inline only up to 128 bytes (see `GtnState::stress`).
+const _: () = assert!(std::mem::size_of::<Update<GtnState>>() <= 128);
+
 /// A law that can be built from [`GtnParameters`] when the parameters ask for it.
 pub trait FromParameters: Sized {
     /// The law, or an error when the parameters do not match this instantiation.
