@@ -8,7 +8,7 @@
 //! after onset:   bulk elastic (frozen internal variables) + crack_update
 //! ```
 
-use super::crack::{crack_update, Crack};
+use super::crack::{crack_update, Crack, CrackUpdate};
 use super::parameters::{
     snap_back_check, snap_back_check_associated, DecohesionParameters, JumpDirection,
 };
@@ -440,6 +440,33 @@ impl<O: OnsetCriterion + 'static, V: BehaviourVisitor> BehaviourVisitor for With
     }
 }
 
+/// The update of a cracked point: the crack's tangent to the caller, the frozen bulk state,
+/// and the onset record (margin, indicator) kept from the step where the crack started.
+fn cracked_update<S>(
+    cu: CrackUpdate,
+    tangents: &mut Tangents<'_>,
+    bulk: S,
+    plastic_dissipation: f64,
+    (onset_margin, onset_indicator): (f64, f64),
+) -> Update<DecoheringState<S>> {
+    if let Some(t) = &cu.tangent {
+        tangents.fill(t);
+    }
+    let effective_traction = cu.crack.effective_traction(&cu.stress);
+    Update {
+        plastic_dissipation,
+        decohesion_dissipation: cu.dissipation,
+        state: DecoheringState {
+            bulk,
+            crack: Some(cu.crack),
+            stress: cu.stress,
+            onset_margin,
+            onset_indicator,
+            effective_traction,
+        },
+    }
+}
+
 /// Iterations allowed to locate the onset fraction within a step.
 const ONSET_ITERATIONS: usize = 80;
 
@@ -500,22 +527,13 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
                 le,
                 want_tangent,
             )?;
-            if let Some(t) = &cu.tangent {
-                tangents.fill(t);
-            }
-            let te = cu.crack.effective_traction(&cu.stress);
-            return Ok(Update {
-                plastic_dissipation: 0.0,
-                decohesion_dissipation: cu.dissipation,
-                state: DecoheringState {
-                    bulk: state.bulk.clone(),
-                    crack: Some(cu.crack),
-                    stress: cu.stress,
-                    onset_margin: state.onset_margin,
-                    onset_indicator: state.onset_indicator,
-                    effective_traction: te,
-                },
-            });
+            return Ok(cracked_update(
+                cu,
+                &mut tangents,
+                state.bulk.clone(),
+                0.0,
+                (state.onset_margin, state.onset_indicator),
+            ));
         }
 
         // The bulk tangents the caller or the criterion needs, in local storage: the onset
@@ -605,22 +623,13 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         let crack = self.start_crack(&onset_stress, &onset_check)?;
         let rest = (1.0 - a_hi) * strain_increment;
         let cu = crack_update(elasticity, &crack, &onset_stress, &rest, le, want_tangent)?;
-        if let Some(t) = &cu.tangent {
-            tangents.fill(t);
-        }
-        let te = cu.crack.effective_traction(&cu.stress);
-        Ok(Update {
-            plastic_dissipation: onset_update.plastic_dissipation,
-            decohesion_dissipation: cu.dissipation,
-            state: DecoheringState {
-                bulk: onset_update.state,
-                crack: Some(cu.crack),
-                stress: cu.stress,
-                onset_margin: onset_check.margin,
-                onset_indicator: onset_check.indicator,
-                effective_traction: te,
-            },
-        })
+        Ok(cracked_update(
+            cu,
+            &mut tangents,
+            onset_update.state,
+            onset_update.plastic_dissipation,
+            (onset_check.margin, onset_check.indicator),
+        ))
     }
 
     fn stress(&self, state: &Self::State) -> Mandel {
