@@ -93,6 +93,13 @@ pub enum MaterialError {
         /// Final scaled residual.
         residual: f64,
     },
+    /// The implicit equations of the step have no solution (a smaller increment may have one).
+    NoSolution {
+        /// Which solve found no root (e.g. `"gtn return map (3x3)"`).
+        solver: &'static str,
+        /// Why no root exists, in the model's words.
+        reason: &'static str,
+    },
     /// The input (strain increment or state) holds NaN or infinity.
     NonFinite(&'static str),
     /// The decohesion element length is above the local snap-back limit (theory D.4).
@@ -112,6 +119,9 @@ impl fmt::Display for MaterialError {
             MaterialError::Parameter(p) => write!(f, "{p}"),
             MaterialError::NotConverged { solver, iterations, residual } => {
                 write!(f, "{solver} did not converge in {iterations} iterations (residual {residual:.3e})")
+            }
+            MaterialError::NoSolution { solver, reason } => {
+                write!(f, "{solver} has no solution: {reason}; cut the increment")
             }
             MaterialError::NonFinite(what) => write!(f, "non-finite value in {what}"),
             MaterialError::SnapBack { limit, limit_value, value } => write!(

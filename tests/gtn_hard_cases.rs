@@ -518,18 +518,14 @@ fn nucleation_near_closed_voids_scan_works() {
     assert!(checked > 1000, "only {checked} tangents checked");
 }
 
-/// A known failure, found by a 30,000-case run of `gtn_properties` (present since at least
-/// bed1429, so not a regression of the speed work): a softening matrix (H = −0.5 GPa) with
-/// Chu–Needleman nucleation, f0 = 2.8 %, and one large compressive-shear increment
-/// (|Δε| ≈ 0.09) from a virgin state. The 3×3 return map and its fallbacks stall at
-/// |R| = 2.9 instead of converging or failing the point. Run with `--ignored`; remove the
-/// `ignore` once the full-system fallback brackets this case.
-/// The material and the two increments of the known 3×3 stall below.
-fn softening_nucleation_case() -> (
-    Gtn<LinearHardening, NoCoalescence, ChuNeedleman>,
-    Mandel,
-    Mandel,
-) {
+/// The case found by a 30,000-case run of `gtn_properties`: a softening matrix (H = −0.5 GPa)
+/// with Chu–Needleman nucleation, f0 = 2.8 %, and one large compressive-shear increment
+/// (|Δε| ≈ 0.09, q_tr = 19.6 GPa) from a virgin state. The increment is compressive, so
+/// nucleation is off and the 3×3 system is the softening one. Its implicit step has no root:
+/// R3 asks (1 − f)(ε_M − ε_M,n) σ_y(ε_M) = W, whose left side is a concave parabola in ε_M
+/// (σ_y falls linearly), and the compaction plus shear work W exceeds its top.
+/// The material of the case below.
+fn softening_nucleation_params() -> GtnParameters {
     let mut p = GtnParameters::gurson(
         IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
         2.07e8,
@@ -541,7 +537,17 @@ fn softening_nucleation_case() -> (
         mean_strain: 0.05,
         deviation: 0.02,
     });
-    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
+    p
+}
+
+/// The two increments of the case below.
+fn softening_nucleation_case() -> (
+    Gtn<LinearHardening, NoCoalescence, ChuNeedleman>,
+    Mandel,
+    Mandel,
+) {
+    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(softening_nucleation_params())
+        .unwrap();
     let small = tensor::from_components([
         0.0,
         0.0,
@@ -561,16 +567,48 @@ fn softening_nucleation_case() -> (
     (b, small, large)
 }
 
+/// Goal: the kernel reports that no root exists (a typed `NoSolution`, which the drivers answer
+/// by cutting the increment) instead of stalling at |R| ≈ 3 with `NotConverged`.
+/// Independent check of the claim: R3's fixed point ε_M = G(ε_M) is scanned by brute force with
+/// the *reduced* (non-hardening) kernel at the frozen flow stress σ_y(ε_M), which is the inner
+/// map of the full system; G(ε_M) − ε_M stays positive on 400 points of [0, ε_M,max), so the
+/// full system indeed has no root below the softening bound σ_y = 10⁻³ σ_0.
 #[test]
-#[ignore = "known failure of the 3x3 return map (docs/notes/gtn.md)"]
-fn softening_nucleation_large_step_converges() {
+fn softening_compaction_large_step_has_no_solution() {
     let (b, small, large) = softening_nucleation_case();
     let s = b
         .update(&b.initial_state(), &small, Tangents::NONE)
         .unwrap()
         .state;
     let u = b.update(&s, &large, Tangents::NONE);
-    assert!(u.is_ok(), "{:?}", u.unwrap_err());
+    assert!(
+        matches!(
+            u,
+            Err(voidlab::error::MaterialError::NoSolution { solver, .. }) if solver.contains("3x3")
+        ),
+        "{u:?}"
+    );
+
+    let p = softening_nucleation_params();
+    let sy0 = p.yield_stress;
+    let em_max = (1e-3 - 1.0) * sy0 / p.hardening_modulus;
+    let mut lowest = f64::INFINITY;
+    for i in 0..400 {
+        let em = em_max * i as f64 / 400.0;
+        let mut frozen = p.clone();
+        frozen.hardening_modulus = 0.0;
+        frozen.nucleation = None;
+        frozen.yield_stress = sy0 + p.hardening_modulus * em;
+        let reduced = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(frozen).unwrap();
+        let start = reduced
+            .update(&reduced.initial_state(), &small, Tangents::NONE)
+            .unwrap()
+            .state;
+        let r = reduced.update(&start, &large, Tangents::NONE).unwrap().state;
+        assert!(!r.failed);
+        lowest = lowest.min(r.matrix_plastic_strain - em);
+    }
+    assert!(lowest > 0.0, "G(ε_M) − ε_M reaches {lowest:e}: a root exists");
 }
 
 /// What the drivers do with that stall: halving the increment (the point driver's step cut,

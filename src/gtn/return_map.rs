@@ -959,10 +959,13 @@ where
         y0 = Vector3::new(pr.dev, pr.deq, em);
     }
     let mut outcome = newton(y0);
+    let mut no_root = false;
     if outcome.is_err() {
         // Fallback: secant iteration on ε_M around the robust reduced solve, then Newton.
-        if let Some(y1) = picard(model, trial, nucleating, em_max) {
-            outcome = newton(Vector3::new(y1[0], y1[1], y1[2]));
+        match picard(model, trial, nucleating, em_max) {
+            MatrixStrainRoot::Found(y1) => outcome = newton(y1),
+            MatrixStrainRoot::NoneBelowSofteningBound => no_root = true,
+            MatrixStrainRoot::Failed => {}
         }
     }
     let (y, e) = match outcome {
@@ -990,6 +993,13 @@ where
             let at_softening_bound = y[2] >= em_max * (1.0 - 1e-12);
             if at_cap || at_softening_bound || predictor_failed {
                 return Ok(Return::Failed { em: y[2] });
+            }
+            if no_root {
+                return Err(MaterialError::NoSolution {
+                    solver: "gtn return map (3x3)",
+                    reason: "the softening matrix cannot absorb the plastic work of this increment \
+                             (R3 has no root below the softening bound)",
+                });
             }
             return Err(MaterialError::NotConverged {
                 solver: "gtn return map (3x3)",
@@ -1177,7 +1187,7 @@ fn picard<H, C, N>(
     trial: &Trial,
     nucleating: bool,
     em_max: f64,
-) -> Option<Vector3<f64>>
+) -> MatrixStrainRoot
 where
     H: HardeningLaw,
     C: CoalescenceLaw,
@@ -1203,10 +1213,12 @@ where
     // secant iteration on g(ε_M) = G(ε_M) − ε_M (the plain fixed point can contract slowly
     // when nucleated voids feed compaction work back into ε_M)
     let tol = |x: f64| 1e-13 * (1.0 + x.abs());
-    let (first, y_first) = map(trial.em)?;
+    let Some((first, y_first)) = map(trial.em) else {
+        return MatrixStrainRoot::Failed;
+    };
     let g_first = first - trial.em;
     if g_first.abs() <= tol(trial.em) {
-        return Some(y_first);
+        return MatrixStrainRoot::Found(y_first);
     }
     let (mut x0, mut g0) = (trial.em, g_first);
     let mut x1 = first;
@@ -1214,7 +1226,7 @@ where
         let Some((gx, y)) = map(x1) else { break };
         let g1 = gx - x1;
         if g1.abs() <= tol(x1) {
-            return Some(y);
+            return MatrixStrainRoot::Found(y);
         }
         let slope = (g1 - g0) / (x1 - x0);
         let x2 = x1 - g1 / slope;
@@ -1243,11 +1255,17 @@ where
         }
         width *= 4.0;
         if width > 1e6 {
-            return None;
+            return MatrixStrainRoot::Failed;
         }
     }
     if gb >= 0.0 {
-        return None;
+        // At the softening bound σ_y → 10⁻³ σ_0, so g > 0 there: a softening matrix has a root
+        // only where g dips below zero in between (two roots, the smaller is the solution).
+        match lowest_point(&g_at, trial.em, em_max) {
+            Some((x, gx)) if gx < 0.0 => (b, gb) = (x, gx),
+            Some(_) => return MatrixStrainRoot::NoneBelowSofteningBound,
+            None => return MatrixStrainRoot::Failed,
+        }
     }
     let mut side = 0;
     for _ in 0..200 {
@@ -1259,7 +1277,7 @@ where
         };
         let (gc, y) = g_at(c);
         if gc.abs() <= tol(c) || (b - a) <= tol(c) {
-            return y;
+            return y.map_or(MatrixStrainRoot::Failed, MatrixStrainRoot::Found);
         }
         if gc > 0.0 {
             a = c;
@@ -1277,7 +1295,55 @@ where
             side = -1;
         }
     }
-    None
+    MatrixStrainRoot::Failed
+}
+
+/// What the scalar fallback on ε_M ([`picard`]) found.
+enum MatrixStrainRoot {
+    /// A start (Δε_v, Δε_q, ε_M) for the full Newton iteration.
+    Found(Vector3<f64>),
+    /// g(ε_M) > 0 on all of [ε_M,n, ε_M,max]: the implicit step has no solution.
+    NoneBelowSofteningBound,
+    /// An inner reduced return failed, or the iteration did not settle.
+    Failed,
+}
+
+/// Golden-section search for the lowest point of g on [a, b] (to 10⁻⁹ of the interval).
+///
+/// ```text
+/// (1 − f) σ_y(ε_M) (ε_M − ε_M,n) = W  ⇔  g(ε_M) = 0;  with linear softening the left side is a
+/// concave parabola in ε_M, so g has one interior minimum and two roots or none
+/// ```
+///
+/// Returns the lowest point, stopping early at the first g < 0 (a bracket is all that is
+/// needed), or `None` when an inner return fails.
+fn lowest_point(
+    g_at: &impl Fn(f64) -> (f64, Option<Vector3<f64>>),
+    a: f64,
+    b: f64,
+) -> Option<(f64, f64)> {
+    const INV_PHI: f64 = 0.618_033_988_749_894_8;
+    let g = |x: f64| -> Option<f64> {
+        let (gx, y) = g_at(x);
+        y.map(|_| gx)
+    };
+    let (mut a, mut b) = (a, b);
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let (mut gc, mut gd) = (g(c)?, g(d)?);
+    let width = b - a;
+    while b - a > 1e-9 * width && gc >= 0.0 && gd >= 0.0 {
+        if gc < gd {
+            (b, d, gd) = (d, c, gc);
+            c = b - INV_PHI * (b - a);
+            gc = g(c)?;
+        } else {
+            (a, c, gc) = (c, d, gd);
+            d = a + INV_PHI * (b - a);
+            gd = g(d)?;
+        }
+    }
+    Some(if gc < gd { (c, gc) } else { (d, gd) })
 }
 
 /// Von Mises radial return, the exact f ≡ 0 branch (theory B.7).

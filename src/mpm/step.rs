@@ -492,7 +492,11 @@ pub fn update_with_substeps<B: Behaviour>(
     // The common case: one piece, no clone of the state.
     match behaviour.update(state, strain_increment, Tangents::NONE) {
         Ok(u) if u.plastic_dissipation >= -dissipation_tolerance => return Ok((u, 1)),
-        Ok(_) | Err(crate::error::MaterialError::NotConverged { .. }) => {}
+        Ok(_)
+        | Err(
+            crate::error::MaterialError::NotConverged { .. }
+            | crate::error::MaterialError::NoSolution { .. },
+        ) => {}
         Err(e) => return Err(e),
     }
     let mut depth = 1;
@@ -534,12 +538,10 @@ pub fn update_with_substeps<B: Behaviour>(
                     pieces,
                 ))
             }
-            Some(e @ crate::error::MaterialError::NotConverged { .. })
-                if depth < MAX_SUBSTEP_DEPTH =>
-            {
-                let _ = e;
-                depth += 1;
-            }
+            Some(
+                crate::error::MaterialError::NotConverged { .. }
+                | crate::error::MaterialError::NoSolution { .. },
+            ) if depth < MAX_SUBSTEP_DEPTH => depth += 1,
             Some(e) => return Err(e),
         }
     }
