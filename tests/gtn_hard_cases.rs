@@ -10,7 +10,7 @@ use voidlab::elasticity::IsotropicElasticity;
 use voidlab::gtn::closed_form::{hydrostatic_limit_stress, hydrostatic_path};
 use voidlab::gtn::*;
 use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents};
-use voidlab::tensor::{self, Mandel};
+use voidlab::tensor::{self, Mandel, Mandel4};
 
 fn steel() -> GtnParameters {
     let mut p = GtnParameters::gurson(
@@ -595,7 +595,7 @@ fn softening_compaction_large_step_has_no_solution() {
     let mut lowest = f64::INFINITY;
     for i in 0..400 {
         let em = em_max * i as f64 / 400.0;
-        let mut frozen = p.clone();
+        let mut frozen = p;
         frozen.hardening_modulus = 0.0;
         frozen.nucleation = None;
         frozen.yield_stress = sy0 + p.hardening_modulus * em;
@@ -604,11 +604,17 @@ fn softening_compaction_large_step_has_no_solution() {
             .update(&reduced.initial_state(), &small, Tangents::NONE)
             .unwrap()
             .state;
-        let r = reduced.update(&start, &large, Tangents::NONE).unwrap().state;
+        let r = reduced
+            .update(&start, &large, Tangents::NONE)
+            .unwrap()
+            .state;
         assert!(!r.failed);
         lowest = lowest.min(r.matrix_plastic_strain - em);
     }
-    assert!(lowest > 0.0, "G(ε_M) − ε_M reaches {lowest:e}: a root exists");
+    assert!(
+        lowest > 0.0,
+        "G(ε_M) − ε_M reaches {lowest:e}: a root exists"
+    );
 }
 
 /// What the drivers do with that stall: halving the increment (the point driver's step cut,
@@ -633,4 +639,125 @@ fn softening_nucleation_large_step_converges_when_cut() {
         )
     });
     assert!(matches!(pieces, Some(n) if n > 1), "{pieces:?}");
+}
+
+/// Goal: the growth branch is found when the voids are closed (f_n = 0) and a tensile step at
+/// high triaxiality (σ_m,tr = 4.2 GPa ≈ 20 σ_0) nucleates a tail fraction ΔF ~ 1e-25.
+/// The linearised growth Δε_v ≈ (3/2) q2 Δε_q ŝ/(2p) is ~10¹¹ f, so no root exists with f ≈ ΔF
+/// and Δε_v ≥ 0 (normality). The admissible root has grown the voids until σ_m relaxed:
+/// c(σ_m) ≈ 1 gives sinh x ≈ 20, σ_m ≈ 2.5 σ_0 and f ≈ Δε_v ≈ 2 % (estimate in
+/// docs/notes/gtn.md). Found by a 200,000-case `gtn_properties` run (its regression file
+/// holds it too); it used to end in `NotConverged` at a stationary point clamped by normality.
+#[test]
+fn closed_voids_nucleating_in_tension_take_the_growth_branch() {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        10f64.powf(-2.3939712611641286),
+    );
+    p.coalescence = Some(Coalescence {
+        critical_porosity: 0.04,
+        failure_porosity: 0.2,
+    });
+    p.nucleation = Some(Nucleation {
+        volume_fraction: 0.04,
+        mean_strain: 0.05,
+        deviation: 0.02,
+    });
+    p.porosity_update = PorosityUpdate::BackwardEuler;
+    let b = Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(p).unwrap();
+    let c = tensor::from_components;
+    let preload = [
+        c([
+            0.0,
+            0.005279842854847194,
+            -0.0056310371638692526,
+            0.0,
+            0.0,
+            0.0,
+        ]),
+        c([
+            -0.05220340118975342,
+            0.053455339568301716,
+            -0.04715092158373325,
+            0.0,
+            0.012443450983546952,
+            0.033552898947385036,
+        ]),
+    ];
+    let step = c([
+        0.013360622941949445,
+        0.03648406393133476,
+        0.0154557259550747,
+        0.02969687002614205,
+        0.0,
+        0.0,
+    ]);
+    let mut s = b.initial_state();
+    for de in &preload {
+        s = b.update(&s, de, Tangents::NONE).unwrap().state;
+    }
+    assert_eq!(s.porosity, 0.0, "the preload closes the voids");
+    let u = b.update(&s, &step, Tangents::NONE).unwrap();
+    let f = u.state.porosity;
+    let sm = tensor::trace(&u.state.stress) / 3.0;
+    assert!(!u.state.failed);
+    assert!((0.01..0.04).contains(&f), "f = {f}");
+    assert!(sm > 0.0 && sm < 5.0 * 2.07e8, "σ_m = {sm:e}");
+    assert!(u.plastic_dissipation > 0.0);
+}
+
+/// Known limitation, found by a 200,000-case `gtn_properties` run: at a nearly failed point
+/// (coalescence, f = 0.197 with f_F = 0.2, so f* = 0.98 f_u and σ ≈ 1 % of σ_0) the consistent
+/// tangent is 400× softer than the elastic stiffness, and it differs from central differences
+/// (stable from h = 1e-6 to 1e-8) by 5.7e-6 of its largest entry. That is 1.4e-8 of the elastic
+/// stiffness: the rounding of C − (plastic correction), which the ≤ 1e-6 criterion relative to
+/// the softened tangent cannot absorb. Run with `--ignored`.
+#[test]
+#[ignore = "known limitation: tangent rounding at f* = 0.98 f_u (docs/notes/gtn.md)"]
+fn near_failure_tangent_matches_differences() {
+    let mut p = GtnParameters::gurson(
+        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
+        2.07e8,
+        10f64.powf(-0.8626141987104614),
+    );
+    p.coalescence = Some(Coalescence {
+        critical_porosity: 0.04,
+        failure_porosity: 0.2,
+    });
+    let b = Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(p).unwrap();
+    let c = tensor::from_components;
+    let preload = c([
+        0.028374773173536465,
+        0.027586736453721054,
+        0.01611417417988625,
+        0.014653664841564079,
+        0.0,
+        -0.00797428424341535,
+    ]);
+    let step = c([
+        -0.005452195411541292,
+        0.006091404065190156,
+        -0.0011034988862009133,
+        -0.007955012839450212,
+        0.003073888784961959,
+        0.0,
+    ]);
+    let s = b
+        .update(&b.initial_state(), &preload, Tangents::NONE)
+        .unwrap()
+        .state;
+    let mut d = Mandel4::zeros();
+    b.update(&s, &step, Tangents::consistent(&mut d)).unwrap();
+    let h = 1e-7;
+    let mut fd = Mandel4::zeros();
+    for j in 0..6 {
+        let mut e = Mandel::zeros();
+        e[j] = h;
+        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
+        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
+        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
+    }
+    let err = (fd - d).amax() / d.amax();
+    assert!(err <= 1e-6, "relative error {err:e}");
 }

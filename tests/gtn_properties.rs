@@ -183,8 +183,20 @@ impl BehaviourVisitor for Check {
     }
 }
 
+/// 3000 cases from a fixed seed, so that a CI run is reproducible; `PROPTEST_RNG_SEED` (any u64)
+/// and `PROPTEST_CASES` explore further. Long random runs found the two rare cases documented in
+/// docs/notes/gtn.md ("Rare cases found by long property runs"): one is fixed and replayed from
+/// the regression file, the other is the ignored `near_failure_tangent_matches_differences`.
+fn config() -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(3000);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = prop::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    #![proptest_config(config())]
 
     #[test]
     fn random_updates_work(

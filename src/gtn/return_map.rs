@@ -846,6 +846,22 @@ where
     };
     let eval = |y: &Vector3<f64>| eval_with(y, None);
     let converged = |e: &Eval, tol: f64| -> bool { (0..3).all(|i| e.r[i].abs() <= tol * e.m[i]) };
+    // Line-search merit: each residual relative to the magnitude of its terms. R1 is a strain
+    // (~Δε_q) while R2 is of order one, so in the plain |R| R2's rounding floor (~1e-12 when
+    // q_tr ≫ σ_y) hides an R1 still 1e-9 of its terms away from the root.
+    let merit = |e: &Eval| -> f64 {
+        (0..3)
+            .map(|i| {
+                let r = if e.m[i] > 0.0 {
+                    e.r[i] / e.m[i]
+                } else {
+                    e.r[i]
+                };
+                r * r
+            })
+            .sum::<f64>()
+            .sqrt()
+    };
 
     // The iterate is returned by value on purpose: boxing it would allocate in the hot loop.
     #[allow(clippy::result_large_err)]
@@ -882,7 +898,7 @@ where
                 ok = true;
                 break;
             }
-            let (r_old, f_old) = (e.r.norm(), e.f);
+            let (r_old, f_old) = (merit(&e), e.f);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
@@ -925,7 +941,7 @@ where
                     f_carried = None;
                 }
                 let en = eval_with(&yn, f_carried);
-                if en.r.norm() <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
+                if merit(&en) <= (1.0 - 1e-4 * alpha) * r_old || converged(&en, TOLERANCE) {
                     y = yn;
                     e = en;
                     accepted = true;
@@ -960,6 +976,33 @@ where
     }
     let mut outcome = newton(y0);
     let mut no_root = false;
+    // In tension with f > 0 and Δε_q > 0 a root has Δε_v = (3/2) q2 Δε_q ŝ/(2p) > 0 strictly, so
+    // an accepted iterate at Δε_v = 0 passed the tolerance only (R1's floor is 1e-16 Δε_q).
+    let clamped_at_zero = |o: &Result<(Vector3<f64>, Eval), _>| match o {
+        Ok((y, e)) => y[0] <= 0.0 && y[1] > 0.0 && e.f > 0.0,
+        Err(_) => true,
+    };
+    if nucleating && clamped_at_zero(&outcome) {
+        // Growth branch: with f_n ≈ 0 and a nucleated ΔF ≪ 1 at high triaxiality, the
+        // linearised growth Δε_v ∝ Δε_q sinh(x) f exceeds f itself, so the only admissible root
+        // is the one where the voids have grown until σ_m relaxed. The point Δε_v = 0, f = ΔF
+        // (the predictor) is a stationary point of the iteration clamped by normality, not a
+        // root. The bracket on the plastic multiplier finds the growth root directly; if it
+        // fails, the clamped iterate (within tolerance) is kept.
+        let em = y0[2];
+        let sy = model.hardening.flow_stress(p.yield_stress, em);
+        let sys = Reduced::new(model, trial, sy, nucleated(em).0);
+        if let Some((dev, deq, e)) =
+            bracket_reduced(&sys).and_then(|(dev, deq)| sys.newton(dev, deq).ok())
+        {
+            let work = (trial.sm - k * dev) * dev + (trial.q - 3.0 * g * deq).max(0.0) * deq;
+            let em = (trial.em + work / ((1.0 - e.f) * sy)).min(em_max);
+            let growth = newton(Vector3::new(dev, deq, em));
+            if growth.is_ok() || outcome.is_err() {
+                outcome = growth;
+            }
+        }
+    }
     if outcome.is_err() {
         // Fallback: secant iteration on ε_M around the robust reduced solve, then Newton.
         match picard(model, trial, nucleating, em_max) {
@@ -997,7 +1040,8 @@ where
             if no_root {
                 return Err(MaterialError::NoSolution {
                     solver: "gtn return map (3x3)",
-                    reason: "the softening matrix cannot absorb the plastic work of this increment \
+                    reason:
+                        "the softening matrix cannot absorb the plastic work of this increment \
                              (R3 has no root below the softening bound)",
                 });
             }
