@@ -15,6 +15,14 @@
 //!   free-surface velocity converge under refinement, the two finest of four levels agree
 //!   within 5 %, and the energy error is below 2 % on every level.
 //!
+//! - The cure with the GTN bulk and the det-A(e1) trigger, on the bundled
+//!   `cases/mpm/flyer_plate_decohesion.toml` (500 m/s, tension-only nucleation, G_I = 2 kJ/m²):
+//!   the spall is complete (E.3/E.4: the scab carries most of the impact momentum), the
+//!   separated particles start near the E.3 plane, and the two finest of the seed's five levels
+//!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity (issue 6; the
+//!   case's sixth level and a seventh check run in docs/notes/mpm4.md confirm it). D_dec alone
+//!   is not asserted to converge: it does not (5.4 % between the finest two of six levels).
+//!
 //! Also: energy balance, no NaN.
 
 use nalgebra::Vector3;
@@ -243,4 +251,80 @@ fn onset_screen_matches_check() {
         state = u.state;
     }
     assert!(crossed, "the path must reach det A(e1) = 0");
+}
+
+#[test]
+fn gtn_nucleation_decohesion_cure_converges() {
+    // The bundled case on the seed's five levels (1 mm to 62.5 µm; its sixth level and the
+    // 15.6 µm check run are too slow for a test and are reported in docs/notes/mpm4.md).
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases/mpm/flyer_plate_decohesion.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let m = voidlab::app::mpm::prepare(&file, &text).unwrap();
+    let mut scene = m.case.scene.clone();
+    scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let v = scene.impact_velocity.expect("one impact velocity");
+    let g = m.case.decohesion.as_ref().unwrap().opening_energy;
+    let r = voidlab::app::mpm::simulate(&m, &scene).unwrap();
+    assert!(r.effects.contains(&"nucleation"), "{:?}", r.effects);
+    assert!(r.effects.contains(&"decohesion"), "{:?}", r.effects);
+    let (mut total, mut u_final) = (Vec::new(), Vec::new());
+    for l in &r.levels {
+        let h = l.cell_size;
+        let np = scene.particles_per_cell as f64;
+        // initial positions of the target's separated particles, x0 = (i + ½) h/n_p
+        let target: Vec<usize> = (0..l.profile.body.len())
+            .filter(|&i| l.profile.body[i] == 1)
+            .collect();
+        let separated: Vec<f64> = target
+            .iter()
+            .enumerate()
+            .filter(|(_, &i)| l.profile.failed[i])
+            .map(|(k, _)| (k as f64 + 0.5) * h / np)
+            .collect();
+        let d = l.ledger.plastic + l.ledger.decohesion;
+        println!(
+            "h = {h:e}: final u_fs {:.1} m/s, D_dec {:.1} kJ/m² ({:.1} G_I), D_pl + D_dec {:.1} kJ/m², separated {} in x0 = {:.2?} mm, energy error {:.2e} (max {:.2e})",
+            l.signal.final_velocity,
+            l.ledger.decohesion / 1e3,
+            l.ledger.decohesion / g,
+            d / 1e3,
+            separated.len(),
+            separated
+                .first()
+                .zip(separated.last())
+                .map(|(a, b)| (a * 1e3, b * 1e3)),
+            l.ledger.error(),
+            l.max_energy_error
+        );
+        assert!(l.free_surface.iter().all(|(_, u)| u.is_finite()));
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());
+        // D.3: a separated particle has dissipated exactly G_I.
+        let separated_all = l.profile.failed.iter().filter(|&&f| f).count();
+        assert!(l.ledger.decohesion >= separated_all as f64 * g * (1.0 - 1e-6));
+        if h <= 2.5e-4 {
+            // complete spall: the scab flies with most of the impact velocity (0.93 v measured)
+            assert!(
+                l.signal.final_velocity > 0.85 * v && l.signal.final_velocity < v,
+                "final u_fs {}",
+                l.signal.final_velocity
+            );
+            // the separated particles start near the E.3 plane, h_f from the free surface
+            let x_plane = scene.target_thickness - scene.flyer_thickness;
+            assert!(!separated.is_empty(), "the target must spall");
+            for x in &separated {
+                assert!(
+                    (x - x_plane).abs() < 1.5e-3,
+                    "separated particle at x0 = {x}"
+                );
+            }
+        }
+        total.push(d);
+        u_final.push(l.signal.final_velocity);
+    }
+    let n = r.levels.len();
+    let rel = |a: &[f64]| (a[n - 1] - a[n - 2]).abs() / a[n - 1];
+    assert!(rel(&total) < 0.05, "D_pl + D_dec {total:?}");
+    assert!(rel(&u_final) < 0.05, "final u_fs {u_final:?}");
 }
