@@ -19,9 +19,11 @@
 //!   `cases/mpm/flyer_plate_decohesion.toml` (500 m/s, tension-only nucleation, G_I = 2 kJ/m²):
 //!   the spall is complete (E.3/E.4: the scab carries most of the impact momentum), the
 //!   separated particles start near the E.3 plane, and the two finest of the seed's five levels
-//!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity (issue 6; the
-//!   case's sixth level and a seventh check run in docs/notes/mpm4.md confirm it). D_dec alone
-//!   is not asserted to converge: it does not (5.4 % between the finest two of six levels).
+//!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity (issue 6). The
+//!   case's sixth level and 7th/8th check runs (docs/notes/mpm4.md) keep u_fs within 0.8 %;
+//!   the total stays within 5 % there but its change grows (1.8, 2.2, 4.7 %), so its
+//!   asymptotic convergence is not claimed. D_dec alone is not asserted to converge: it does
+//!   not (5.4 % between the finest two of six levels, 30 % at the 8th).
 //!
 //! Also: energy balance, no NaN.
 
