@@ -207,6 +207,16 @@ fn volumetric_of_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, f: f
     }
 }
 
+/// A Newton step in ln f: f_new = exp(ln f + Δ ln f).
+///
+/// Out of line on purpose: inlined, LLVM hoists the (speculatable) `ln` above the branch that
+/// chooses the ln f iteration, and every Newton iteration paid for a logarithm it did not use.
+#[cold]
+#[inline(never)]
+fn log_step(f: f64, d_ln_f: f64) -> f64 {
+    (f.ln() + d_ln_f).exp()
+}
+
 /// Solves the 2×2 system `a x = b` by Cramer's rule (None when singular or non-finite).
 #[inline]
 fn solve2(a: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
@@ -272,7 +282,11 @@ where
     if let Some(closed) = closed_voids(&sys, false) {
         return Ok(closed);
     }
-    let mut outcome = sys.newton(0.0, 0.0);
+    let (dev0, deq0) = sys.radial_start();
+    let mut outcome = sys.newton(dev0, deq0);
+    if outcome.is_err() && (dev0, deq0) != (0.0, 0.0) {
+        outcome = sys.newton(0.0, 0.0);
+    }
     if outcome.is_err() {
         match bracket_reduced(&sys) {
             Some((dev, deq)) => outcome = sys.newton(dev, deq),
@@ -422,6 +436,46 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         }
     }
 
+    /// Newton's start: the radial return onto the surface at the trial mean stress, then
+    /// Δε_v from normality there (R1 = 0).
+    ///
+    /// ```text
+    /// D = 1 + q3 f*² − 2 q1 f* cosh x_tr,   q = σ_y √D,   Δε_q = (q_tr − q)/(3G),
+    /// Δε_v = (3/4) q2 Δε_q ŝ/p = (3/2) q1 q2 f* sinh x_tr σ_y Δε_q / q
+    /// ```
+    ///
+    /// Exact for f* = 0 (von Mises); at low triaxiality R2 is then already of order Δε_v, which
+    /// saves the first one or two Newton iterations from the trial state (0, 0). Near the
+    /// hydrostatic apex (D ≤ ¼) or far outside (|x| > 30) the start is the trial state.
+    #[inline]
+    fn radial_start(&self) -> (f64, f64) {
+        let [q1, q2, q3] = self.q;
+        let x = 1.5 * q2 * self.trial.sm / self.sy;
+        if self.pinned || x.abs() > 30.0 {
+            return (0.0, 0.0);
+        }
+        let radial = |x: f64, f: f64| -> Option<(f64, f64)> {
+            let (fs, _) = self.coalescence.effective(f.max(0.0));
+            let e = x.exp();
+            let (ch, sh) = (0.5 * (e + 1.0 / e), 0.5 * (e - 1.0 / e));
+            let d = 1.0 + q3 * fs * fs - 2.0 * q1 * fs * ch;
+            if d <= 0.25 {
+                return None;
+            }
+            let q = self.sy * d.sqrt();
+            let deq = ((self.trial.q - q) / (3.0 * self.g)).clamp(0.0, self.deq_max);
+            let dev = 1.5 * q1 * q2 * fs * sh * self.sy * deq / q;
+            Some((dev.clamp(self.dev_lo, self.dev_hi), deq))
+        };
+        let Some((dev, deq)) = radial(x, self.trial.f) else {
+            return (0.0, 0.0);
+        };
+        // one fixed-point pass with σ_m and f at that Δε_v
+        let (f, _) = explicit_porosity(self.update, self.trial.f, self.nucleated, dev);
+        let x1 = 1.5 * q2 * (self.trial.sm - self.k * dev) / self.sy;
+        radial(x1, f).unwrap_or((dev, deq))
+    }
+
     /// The Δε_v at which f* reaches its cap (growth beyond it fails the point).
     fn dev_cap(&self) -> f64 {
         volumetric_of_porosity(self.update, self.trial.f, self.nucleated, self.cap_porosity)
@@ -537,7 +591,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 let mut known = None;
                 let mut dn = if log_f {
                     // f ≤ cap here, so Δε_v ≤ its cap too (f grows with Δε_v)
-                    let f_new = (f_old.ln() + alpha * step[0]).exp().min(self.cap_porosity);
+                    let f_new = log_step(f_old, alpha * step[0]).min(self.cap_porosity);
                     let dn =
                         volumetric_of_porosity(self.update, self.trial.f, self.nucleated, f_new);
                     let (_, df) = explicit_porosity(self.update, self.trial.f, self.nucleated, dn);
@@ -912,7 +966,7 @@ where
                 let nuc = nucleated(yn[2]).0;
                 let mut f_carried = None;
                 if log_f {
-                    let f_new = (f_old.ln() + alpha * step[0]).exp().min(model.cap_porosity);
+                    let f_new = log_step(f_old, alpha * step[0]).min(model.cap_porosity);
                     yn[0] = volumetric_of_porosity(update, trial.f, nuc, f_new);
                     f_carried = Some(f_new);
                 } else {
