@@ -50,6 +50,12 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 
 /// Writes `bytes` to `path` atomically: temporary file, flush, then rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    atomic_write_parts(path, &[bytes])
+}
+
+/// [`atomic_write`] of the concatenation of `parts`, without forming it in memory (a long
+/// history is a few MB: the copy and its page faults were a tenth of the output time).
+pub fn atomic_write_parts<P: AsRef<[u8]>>(path: &Path, parts: &[P]) -> Result<(), ReportError> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
             fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
@@ -58,7 +64,9 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let tmp = temporary_path(path);
     let result = (|| -> std::io::Result<()> {
         let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        for part in parts {
+            f.write_all(part.as_ref())?;
+        }
         f.sync_all()?;
         fs::rename(&tmp, path)
     })();
@@ -135,51 +143,48 @@ impl Table {
     /// Numeric cells never need quoting, so they are written directly; the header goes through
     /// the csv crate, which quotes a column name when it must.
     pub fn to_csv(&self) -> Result<Vec<u8>, String> {
-        let mut w = csv::Writer::from_writer(Vec::with_capacity(
-            22 * self.columns.len() * (self.rows.len() + 1),
-        ));
+        Ok(self.to_csv_parts()?.concat())
+    }
+
+    /// The CSV text in consecutive parts: the header, then blocks of rows.
+    pub fn to_csv_parts(&self) -> Result<Vec<Vec<u8>>, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(&self.columns).map_err(|e| e.to_string())?;
-        let mut out = w.into_inner().map_err(|e| e.to_string())?;
+        let header = w.into_inner().map_err(|e| e.to_string())?;
         // Formatting dominates the output of a long run (10⁴ rows × 21 columns: ~10 ms), and
         // chunks of rows format independently: both cores share it, in row order.
-        let chunks: Vec<Vec<u8>> = self
-            .rows
-            .par_chunks(CSV_ROWS_PER_TASK)
-            .map(|rows| {
-                let mut out = Vec::with_capacity(22 * self.columns.len() * rows.len());
-                let mut buf = ryu::Buffer::new();
-                for row in rows {
-                    for (k, v) in row.iter().enumerate() {
-                        if k > 0 {
-                            out.push(b',');
-                        }
-                        match v {
-                            // Zeros are common (free shear components, absent effects).
-                            Some(x) if *x == 0.0 && x.is_sign_positive() => {
-                                out.extend_from_slice(b"0.0")
-                            }
-                            Some(x) if x.is_finite() => {
-                                out.extend_from_slice(buf.format_finite(*x).as_bytes())
-                            }
-                            Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
-                            None => {}
-                        }
+        let mut parts = vec![header];
+        parts.par_extend(self.rows.par_chunks(CSV_ROWS_PER_TASK).map(|rows| {
+            let mut out = Vec::with_capacity(22 * self.columns.len() * rows.len());
+            let mut buf = ryu::Buffer::new();
+            for row in rows {
+                for (k, v) in row.iter().enumerate() {
+                    if k > 0 {
+                        out.push(b',');
                     }
-                    out.push(b'\n');
+                    match v {
+                        // Zeros are common (free shear components, absent effects).
+                        Some(x) if *x == 0.0 && x.is_sign_positive() => {
+                            out.extend_from_slice(b"0.0")
+                        }
+                        Some(x) if x.is_finite() => {
+                            out.extend_from_slice(buf.format_finite(*x).as_bytes())
+                        }
+                        Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
+                        None => {}
+                    }
                 }
-                out
-            })
-            .collect();
-        for chunk in &chunks {
-            out.extend_from_slice(chunk);
-        }
-        Ok(out)
+                out.push(b'\n');
+            }
+            out
+        }));
+        Ok(parts)
     }
 
     /// Writes the table as CSV, atomically.
     pub fn write_csv(&self, path: &Path) -> Result<(), ReportError> {
-        let bytes = self.to_csv().map_err(|e| ReportError::at(path, e))?;
-        atomic_write(path, &bytes)
+        let parts = self.to_csv_parts().map_err(|e| ReportError::at(path, e))?;
+        atomic_write_parts(path, &parts)
     }
 }
 
