@@ -761,3 +761,35 @@ fn near_failure_tangent_matches_differences() {
     let err = (fd - d).amax() / d.amax();
     assert!(err <= 1e-6, "relative error {err:e}");
 }
+
+/// Known defect (found in the third session, docs/notes/gtn.md "Tiny porosity in tension"):
+/// the growth of nearly closed voids in tension is not resolved. For f ≪ 1 the implicit step
+/// is homogeneous in f (Δε_v ≈ c f_{n+1}, c = (3/2) q1 q2 sinh(x) σ_y Δε_q/q), so the ratio
+/// f_{n+1}/f_n = 1/(1 − c) must not depend on f_n's magnitude. On uniaxial strain steps of
+/// 2e-3 the kernel matches 1/(1 − c) at c = 0.004 and 0.148 for f_0 = 1e-30 and 1e-12 alike.
+/// At the third step (x ≈ 6.4–7.5, c ≥ 1, where backward Euler has no small root) f_0 = 1e-12
+/// jumps to the growth branch (f = 9e-4) while f_0 = 1e-30 stays put: there R1's absolute
+/// floor (1e-16 Δε_q) accepts Δε_v = 0. The MPM studies' compacted voids (f ~ 1e-35) live in
+/// that regime. Run with `--ignored`.
+#[test]
+#[ignore = "known defect: tiny-porosity growth in tension (docs/notes/gtn.md)"]
+fn tiny_porosity_growth_is_scale_invariant() {
+    let ratios = |f0: f64| -> Vec<f64> {
+        let p = GtnParameters::gurson(IsotropicElasticity::new(2.07e11, 0.3).unwrap(), 2.07e8, f0);
+        let b = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(p).unwrap();
+        let de = tensor::from_components([2e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let mut s = b.initial_state();
+        (0..3)
+            .map(|_| {
+                let u = b.update(&s, &de, Tangents::NONE).unwrap();
+                let r = u.state.porosity / s.porosity;
+                s = u.state;
+                r
+            })
+            .collect()
+    };
+    let (a, b) = (ratios(1e-30), ratios(1e-12));
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!((x / y - 1.0).abs() < 1e-6, "step {k}: {a:?} vs {b:?}");
+    }
+}

@@ -56,6 +56,10 @@ const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// Nucleation acts only in tensile steps, where f ≥ f_n, so it never meets the ln f branch.
 const LOG_POROSITY_FRACTION: f64 = 0.5;
 
+/// Smallest f_n for which the reduced Newton starts from the radial return (see
+/// `Reduced::radial_start`): Δε_v is then resolved to ≤ 1e-8 of itself.
+const RADIAL_START_POROSITY: f64 = 1e-8;
+
 /// The elastic trial state of a step.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Trial {
@@ -445,13 +449,21 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
     /// ```
     ///
     /// Exact for f* = 0 (von Mises); at low triaxiality R2 is then already of order Δε_v, which
-    /// saves the first one or two Newton iterations from the trial state (0, 0). Near the
-    /// hydrostatic apex (D ≤ ¼) or far outside (|x| > 30) the start is the trial state.
+    /// saves the first one or two Newton iterations from the trial state (0, 0). In
+    /// compaction (x < 0), near the hydrostatic apex (D ≤ ¼) or far outside (x > 30) the start
+    /// is the trial state.
     #[inline]
     fn radial_start(&self) -> (f64, f64) {
         let [q1, q2, q3] = self.q;
         let x = 1.5 * q2 * self.trial.sm / self.sy;
-        if self.pinned || x.abs() > 30.0 {
+        // Only where the tolerance resolves Δε_v relative to f. R1's floor accepts an error
+        // of 1e-16 Δε_q in Δε_v, which is the whole growth Δε_v ~ f Δε_q sinh x once
+        // f ≲ 1e-16 sinh x. There the start point decides f_{n+1}. Measured: with this start
+        // for every f, more nearly-closed voids of the 500 m/s MPM study regrew (closed
+        // fraction 0.965 instead of 0.98 at 62.5 µm), and the 150 m/s spall lost its pullback
+        // (docs/notes/gtn.md, "Speed work, third session"). So such points keep the trial
+        // start, as compaction does (x < 0).
+        if self.pinned || x < 0.0 || x > 30.0 || self.trial.f < RADIAL_START_POROSITY {
             return (0.0, 0.0);
         }
         let radial = |x: f64, f: f64| -> Option<(f64, f64)> {
