@@ -60,3 +60,25 @@ fn verify_table_lists_every_check() {
     assert!(t.lines().next().unwrap().starts_with("case  check"));
     assert!(t.contains("PASS") && t.contains("1 checks: 1 passed, 0 failed"));
 }
+
+/// Goal: `voidlab run` writes the history.csv that its own results hold. The file is formatted
+/// on a second thread while the run goes on (docs/benchmarks.md); it must equal, byte for
+/// byte, the table the checks read, formatted afterwards.
+#[test]
+fn streamed_history_matches_the_results() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases/point/mfront_gtn_triaxiality1.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let out = std::env::temp_dir().join(format!("voidlab-stream-{}", std::process::id()));
+    voidlab::app::point::run(&file, &text, &out).unwrap();
+    let written = std::fs::read(out.join("history.csv")).unwrap();
+    let prep = voidlab::app::point::prepare(&file, &text).unwrap();
+    let pr = voidlab::app::point::simulate(&prep, &prep.path).unwrap();
+    assert!(pr.history_csv.is_none(), "simulate alone formats nothing");
+    assert_eq!(written, pr.results.history.to_csv().unwrap());
+    assert_eq!(
+        written.iter().filter(|&&c| c == b'\n').count(),
+        pr.results.history.rows.len() + 1
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

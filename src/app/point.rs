@@ -11,8 +11,8 @@ use crate::case::TangentChoice;
 use crate::case::{self, build_checks, CaseError, Check, Kind, PointCase};
 use crate::checks::{self, CheckOutcome, Row, RunResults};
 use crate::driver::{
-    run_path, LoadingPath, LocalizationProbe, LocalizationSample, NoProbe, PointRecord, PointRun,
-    SolverSettings, StepProbe,
+    run_path_observed, LoadingPath, LocalizationProbe, LocalizationSample, NoProbe, PointRecord,
+    PointRun, SolverSettings, StepProbe,
 };
 use crate::formulas;
 use crate::material::{Behaviour, BehaviourVisitor};
@@ -149,6 +149,8 @@ pub struct PointResults {
     /// `det A(n)/det A^e` over the hemisphere at the onset (or at the lowest ratio), for a plot:
     /// (label, rows of (polar, azimuth, ratio)).
     pub hemisphere: Option<HemisphereField>,
+    /// history.csv's row lines, formatted during the run (`None`: format from `results`).
+    pub history_csv: Option<Vec<Vec<u8>>>,
 }
 
 fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<Option<f64>> {
@@ -217,12 +219,25 @@ pub fn collect<S, P: SampleColumns>(
     effective_length: Option<f64>,
     with_crack: bool,
 ) -> (RunResults, Value) {
+    let rows = run
+        .records
+        .iter()
+        .map(|r| history_row(r, with_crack))
+        .collect();
+    collect_rows(run, rows, effective_length, with_crack)
+}
+
+/// [`collect`] with the history rows already formed (one per record, in order).
+fn collect_rows<S, P: SampleColumns>(
+    run: &PointRun<S, P>,
+    rows: Vec<Vec<Option<f64>>>,
+    effective_length: Option<f64>,
+    with_crack: bool,
+) -> (RunResults, Value) {
+    debug_assert_eq!(rows.len(), run.records.len());
     let cols = columns::<P>(with_crack);
     let mut history = Table::new(&cols);
-    history.rows.reserve(run.records.len());
-    for r in &run.records {
-        history.push_optional(history_row(r, with_crack));
-    }
+    history.rows = rows;
     let last = run.records.last().expect("a run has its initial record");
     let l = &last.ledger;
     let mut scalars = Row::new();
@@ -281,6 +296,33 @@ pub fn collect<S, P: SampleColumns>(
 struct Simulate<'a> {
     prep: &'a PreparedPoint,
     path: &'a LoadingPath,
+    /// Format history.csv on a second thread while the run goes on (`voidlab run`).
+    stream_csv: bool,
+}
+
+/// Rows per block sent to the formatting thread: small, so that little is left to format
+/// once the run ends.
+const STREAM_BLOCK_ROWS: usize = 256;
+
+/// Hands blocks of history rows to a formatting thread as the run produces them.
+struct RowStream {
+    block: Vec<Vec<Option<f64>>>,
+    to_formatter: std::sync::mpsc::Sender<Vec<Vec<Option<f64>>>>,
+}
+
+impl RowStream {
+    fn push(&mut self, row: Vec<Option<f64>>) {
+        self.block.push(row);
+        if self.block.len() == STREAM_BLOCK_ROWS {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let block = std::mem::take(&mut self.block);
+        // the receiver lives until the run ends; a send can only fail if it panicked
+        let _ = self.to_formatter.send(block);
+    }
 }
 
 impl Simulate<'_> {
@@ -295,19 +337,55 @@ impl Simulate<'_> {
         P::Sample: SampleColumns,
     {
         let start = Instant::now();
-        let run = run_path(b, self.path, &self.prep.settings, probe, initial).map_err(|e| {
-            AppError::Run {
-                file: self.prep.file.clone(),
-                message: e.to_string(),
-            }
-        })?;
+        let with_crack = self.prep.case.decohesion.is_some();
+        let settings = &self.prep.settings;
+        // The run is serial; its CSV is formatted on the other core meanwhile (it was a
+        // quarter of a 10,000-step run when formatted afterwards).
         let le = self
             .prep
             .case
             .decohesion
             .as_ref()
             .and_then(|d| d.effective_length);
-        let (results, onset_json) = collect(&run, le, self.prep.case.decohesion.is_some());
+        let (run, collected, history_csv) = std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::channel::<Vec<Vec<Option<f64>>>>();
+            // each block comes back with its text, to become the history table's rows
+            let formatter = self.stream_csv.then(|| {
+                scope.spawn(move || {
+                    rx.iter()
+                        .map(|rows| (report::csv_rows(&rows), rows))
+                        .collect::<Vec<_>>()
+                })
+            });
+            let mut stream = RowStream {
+                block: Vec::new(),
+                to_formatter: tx,
+            };
+            let stream_csv = self.stream_csv;
+            let run = run_path_observed(b, self.path, settings, probe, initial, &mut |r| {
+                if stream_csv {
+                    stream.push(history_row(r, with_crack));
+                }
+            });
+            stream.flush();
+            drop(stream);
+            let blocks = formatter.map(|f| f.join().expect("csv formatter"));
+            let (parts, rows): (Vec<Vec<u8>>, Vec<_>) =
+                blocks.unwrap_or_default().into_iter().unzip();
+            let collected = run.as_ref().ok().map(|r| {
+                if self.stream_csv {
+                    collect_rows(r, rows.into_iter().flatten().collect(), le, with_crack)
+                } else {
+                    collect(r, le, with_crack)
+                }
+            });
+            (run, collected, self.stream_csv.then_some(parts))
+        });
+        let run = run.map_err(|e| AppError::Run {
+            file: self.prep.file.clone(),
+            message: e.to_string(),
+        })?;
+        let (results, onset_json) = collected.expect("collected for a finished run");
         let mut effects: Vec<String> = b.effects().iter().map(|s| s.to_string()).collect();
         effects.extend(extra_effects.iter().map(|s| s.to_string()));
         let mut hemisphere = None;
@@ -343,6 +421,7 @@ impl Simulate<'_> {
             compute_seconds: start.elapsed().as_secs_f64(),
             onset_json,
             hemisphere,
+            history_csv,
         })
     }
 }
@@ -365,7 +444,20 @@ impl BehaviourVisitor for Simulate<'_> {
 
 /// Runs the prepared case along `path` (the case's own path, or a refined one).
 pub fn simulate(prep: &PreparedPoint, path: &LoadingPath) -> Result<PointResults, AppError> {
-    build::dispatch(&prep.spec, Simulate { prep, path })
+    simulate_with(prep, path, false)
+}
+
+fn simulate_with(
+    prep: &PreparedPoint,
+    path: &LoadingPath,
+    stream_csv: bool,
+) -> Result<PointResults, AppError> {
+    let sim = Simulate {
+        prep,
+        path,
+        stream_csv,
+    };
+    build::dispatch(&prep.spec, sim)
         .map_err(|e| AppError::Case(build::parameter_error(&prep.file, &e)))?
 }
 
@@ -500,7 +592,19 @@ pub fn write_outputs(
     out: &Path,
     start: Instant,
 ) -> Result<Value, AppError> {
-    pr.results.history.write_csv(&out.join("history.csv"))?;
+    let history = &pr.results.history;
+    let history_path = out.join("history.csv");
+    match &pr.history_csv {
+        Some(rows) => {
+            let header = report::csv_header(&history.columns)
+                .map_err(|e| report::ReportError::at(&history_path, e))?;
+            let parts: Vec<&[u8]> = std::iter::once(header.as_slice())
+                .chain(rows.iter().map(Vec::as_slice))
+                .collect();
+            report::atomic_write_parts(&history_path, &parts)?;
+        }
+        None => history.write_csv(&history_path)?,
+    }
     if prep.case.output.plots {
         plots(prep, &pr.results, out)?;
         bifurcation_plots(prep, pr, out)?;
@@ -554,7 +658,7 @@ pub fn write_outputs(
 pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
     let start = Instant::now();
     let prep = prepare(file, text)?;
-    let pr = simulate(&prep, &prep.path)?;
+    let pr = simulate_with(&prep, &prep.path, true)?;
     let outcomes = evaluate_checks(&prep, &pr.results);
     let summary = write_outputs(&prep, &pr, &outcomes, out, start)?;
     Ok(CaseOutcome {

@@ -11,4 +11,6 @@ pub use ledger::EnergyLedger;
 pub use mixed::{solve_step, SolverSettings, StepFailure};
 pub use path::{Control, LoadingPath, Target};
 pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, StepProbe};
-pub use run::{run_path, Onset, PointRecord, PointRun, RunError, ONSET_TIME_TOLERANCE};
+pub use run::{
+    run_path, run_path_observed, Onset, PointRecord, PointRun, RunError, ONSET_TIME_TOLERANCE,
+};

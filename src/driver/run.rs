@@ -195,6 +195,9 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
     }
 }
 
+/// A callback that sees each record of a run as soon as it is final.
+pub type RecordObserver<'a, S, P> = dyn FnMut(&PointRecord<S, P>) + 'a;
+
 /// Integrates `behaviour` along `path`, sampling every step with `probe`.
 ///
 /// `initial_sample` is the probe's value for the virgin state (the first history row).
@@ -204,6 +207,26 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
     settings: &SolverSettings,
     probe: &P,
     initial_sample: P::Sample,
+) -> Result<PointRun<B::State, P::Sample>, RunError> {
+    run_path_observed(
+        behaviour,
+        path,
+        settings,
+        probe,
+        initial_sample,
+        &mut |_| {},
+    )
+}
+
+/// [`run_path`] that also hands every record to `observe` as soon as it is final, in order
+/// (the initial record first), so that output can be produced while the run goes on.
+pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
+    behaviour: &B,
+    path: &LoadingPath,
+    settings: &SolverSettings,
+    probe: &P,
+    initial_sample: P::Sample,
+    observe: &mut RecordObserver<'_, B::State, P::Sample>,
 ) -> Result<PointRun<B::State, P::Sample>, RunError> {
     let ctx = Ctx {
         behaviour,
@@ -221,6 +244,7 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
     let times = path.step_times();
     let mut records = Vec::with_capacity(times.len() + 1);
     records.push(ctx.record(&cur, initial_sample));
+    observe(&records[0]);
     let mut onset = None;
     let mut stats = (0usize, 0usize);
     for (k, &t) in times.iter().enumerate() {
@@ -254,6 +278,7 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
             }
         }
         records.push(ctx.record(&cur, sample));
+        observe(records.last().expect("just pushed"));
         if settings.stop_at_onset && onset.is_some() {
             break;
         }
@@ -395,6 +420,25 @@ mod tests {
         fn indicator(s: &f64) -> Option<f64> {
             Some(*s)
         }
+    }
+
+    #[test]
+    fn run_path_observed_works() {
+        let b = Elastic::new(IsotropicElasticity::new(200e9, 0.25).unwrap());
+        let mut seen = Vec::new();
+        let run = run_path_observed(
+            &b,
+            &uniaxial(4),
+            &SolverSettings::default(),
+            &NoProbe,
+            (),
+            &mut |r| seen.push((r.time, r.stress[0])),
+        )
+        .unwrap();
+        // every record, in order, with its final values
+        let kept: Vec<(f64, f64)> = run.records.iter().map(|r| (r.time, r.stress[0])).collect();
+        assert_eq!(seen, kept);
+        assert_eq!(seen.len(), 5);
     }
 
     #[test]

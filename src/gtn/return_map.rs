@@ -463,7 +463,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         // fraction 0.965 instead of 0.98 at 62.5 µm), and the 150 m/s spall lost its pullback
         // (docs/notes/gtn.md, "Speed work, third session"). So such points keep the trial
         // start, as compaction does (x < 0).
-        if self.pinned || x < 0.0 || x > 30.0 || self.trial.f < RADIAL_START_POROSITY {
+        if self.pinned || !(0.0..=30.0).contains(&x) || self.trial.f < RADIAL_START_POROSITY {
             return (0.0, 0.0);
         }
         let radial = |x: f64, f: f64| -> Option<(f64, f64)> {

@@ -148,36 +148,10 @@ impl Table {
 
     /// The CSV text in consecutive parts: the header, then blocks of rows.
     pub fn to_csv_parts(&self) -> Result<Vec<Vec<u8>>, String> {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.columns).map_err(|e| e.to_string())?;
-        let header = w.into_inner().map_err(|e| e.to_string())?;
+        let mut parts = vec![csv_header(&self.columns)?];
         // Formatting dominates the output of a long run (10⁴ rows × 21 columns: ~10 ms), and
         // chunks of rows format independently: both cores share it, in row order.
-        let mut parts = vec![header];
-        parts.par_extend(self.rows.par_chunks(CSV_ROWS_PER_TASK).map(|rows| {
-            let mut out = Vec::with_capacity(22 * self.columns.len() * rows.len());
-            let mut buf = ryu::Buffer::new();
-            for row in rows {
-                for (k, v) in row.iter().enumerate() {
-                    if k > 0 {
-                        out.push(b',');
-                    }
-                    match v {
-                        // Zeros are common (free shear components, absent effects).
-                        Some(x) if *x == 0.0 && x.is_sign_positive() => {
-                            out.extend_from_slice(b"0.0")
-                        }
-                        Some(x) if x.is_finite() => {
-                            out.extend_from_slice(buf.format_finite(*x).as_bytes())
-                        }
-                        Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
-                        None => {}
-                    }
-                }
-                out.push(b'\n');
-            }
-            out
-        }));
+        parts.par_extend(self.rows.par_chunks(CSV_ROWS_PER_TASK).map(csv_rows));
         Ok(parts)
     }
 
@@ -189,7 +163,37 @@ impl Table {
 }
 
 /// Rows one formatting task takes (small tables stay on one thread).
-const CSV_ROWS_PER_TASK: usize = 2048;
+pub const CSV_ROWS_PER_TASK: usize = 2048;
+
+/// The CSV header line of `columns`.
+pub fn csv_header<S: AsRef<[u8]>>(columns: &[S]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(columns).map_err(|e| e.to_string())?;
+    w.into_inner().map_err(|e| e.to_string())
+}
+
+/// CSV lines of `rows`: shortest round-trip numbers (ryu), an empty field for `None`.
+pub fn csv_rows(rows: &[Vec<Option<f64>>]) -> Vec<u8> {
+    let width = rows.first().map_or(0, Vec::len);
+    let mut out = Vec::with_capacity(22 * width * rows.len());
+    let mut buf = ryu::Buffer::new();
+    for row in rows {
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                out.push(b',');
+            }
+            match v {
+                // Zeros are common (free shear components, absent effects).
+                Some(x) if *x == 0.0 && x.is_sign_positive() => out.extend_from_slice(b"0.0"),
+                Some(x) if x.is_finite() => out.extend_from_slice(buf.format_finite(*x).as_bytes()),
+                Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
+                None => {}
+            }
+        }
+        out.push(b'\n');
+    }
+    out
+}
 
 /// Writes a JSON value, pretty-printed, atomically.
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), ReportError> {
