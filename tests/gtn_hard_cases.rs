@@ -518,29 +518,42 @@ fn nucleation_near_closed_voids_scan_works() {
     assert!(checked > 1000, "only {checked} tangents checked");
 }
 
+/// The laws of `tests/gtn_properties.rs`'s parameter sets, where the long property runs found
+/// the cases below: Gurson steel at initial porosity `f0`, with its coalescence
+/// (f_c = 0.04, f_F = 0.2) and nucleation (f_N = 0.04, ε_N = 0.05, s_N = 0.02) on request.
+fn property_set(f0: f64, coalescence: bool, nucleation: bool) -> GtnParameters {
+    let mut p = GtnParameters::gurson(IsotropicElasticity::new(2.07e11, 0.3).unwrap(), 2.07e8, f0);
+    if coalescence {
+        p.coalescence = Some(Coalescence {
+            critical_porosity: 0.04,
+            failure_porosity: 0.2,
+        });
+    }
+    if nucleation {
+        p.nucleation = Some(Nucleation {
+            volume_fraction: 0.04,
+            mean_strain: 0.05,
+            deviation: 0.02,
+        });
+    }
+    p
+}
+
 /// The case found by a 30,000-case run of `gtn_properties`: a softening matrix (H = −0.5 GPa)
 /// with Chu–Needleman nucleation, f0 = 2.8 %, and one large compressive-shear increment
 /// (|Δε| ≈ 0.09, q_tr = 19.6 GPa) from a virgin state. The increment is compressive, so
 /// nucleation is off and the 3×3 system is the softening one. Its implicit step has no root:
 /// R3 asks (1 − f)(ε_M − ε_M,n) σ_y(ε_M) = W, whose left side is a concave parabola in ε_M
 /// (σ_y falls linearly), and the compaction plus shear work W exceeds its top.
-/// The material of the case below.
+///
+/// This function is that case's material; the tests below use it.
 fn softening_nucleation_params() -> GtnParameters {
-    let mut p = GtnParameters::gurson(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        10f64.powf(-1.5489252301467114),
-    );
+    let mut p = property_set(10f64.powf(-1.5489252301467114), false, true);
     p.hardening_modulus = -5e8;
-    p.nucleation = Some(Nucleation {
-        volume_fraction: 0.04,
-        mean_strain: 0.05,
-        deviation: 0.02,
-    });
     p
 }
 
-/// The two increments of the case below.
+/// The case's material and its two increments.
 fn softening_nucleation_case() -> (
     Gtn<LinearHardening, NoCoalescence, ChuNeedleman>,
     Mandel,
@@ -650,20 +663,7 @@ fn softening_nucleation_large_step_converges_when_cut() {
 /// holds it too); it used to end in `NotConverged` at a stationary point clamped by normality.
 #[test]
 fn closed_voids_nucleating_in_tension_take_the_growth_branch() {
-    let mut p = GtnParameters::gurson(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        10f64.powf(-2.3939712611641286),
-    );
-    p.coalescence = Some(Coalescence {
-        critical_porosity: 0.04,
-        failure_porosity: 0.2,
-    });
-    p.nucleation = Some(Nucleation {
-        volume_fraction: 0.04,
-        mean_strain: 0.05,
-        deviation: 0.02,
-    });
+    let mut p = property_set(10f64.powf(-2.3939712611641286), true, true);
     p.porosity_update = PorosityUpdate::BackwardEuler;
     let b = Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(p).unwrap();
     let c = tensor::from_components;
@@ -716,15 +716,7 @@ fn closed_voids_nucleating_in_tension_take_the_growth_branch() {
 #[test]
 #[ignore = "known limitation: tangent rounding at f* = 0.98 f_u (docs/notes/gtn.md)"]
 fn near_failure_tangent_matches_differences() {
-    let mut p = GtnParameters::gurson(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        10f64.powf(-0.8626141987104614),
-    );
-    p.coalescence = Some(Coalescence {
-        critical_porosity: 0.04,
-        failure_porosity: 0.2,
-    });
+    let p = property_set(10f64.powf(-0.8626141987104614), true, false);
     let b = Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(p).unwrap();
     let c = tensor::from_components;
     let preload = c([

@@ -357,18 +357,19 @@ impl Simulate<'_> {
                         .collect::<Vec<_>>()
                 })
             });
-            let mut stream = RowStream {
+            let mut stream = self.stream_csv.then(|| RowStream {
                 block: Vec::new(),
                 to_formatter: tx,
-            };
-            let stream_csv = self.stream_csv;
+            });
             let run = run_path_observed(b, self.path, settings, probe, initial, &mut |r| {
-                if stream_csv {
-                    stream.push(history_row(r, with_crack));
+                if let Some(s) = stream.as_mut() {
+                    s.push(history_row(r, with_crack));
                 }
             });
-            stream.flush();
-            drop(stream);
+            // the last block; dropping the sender then ends the formatter's loop
+            if let Some(mut s) = stream.take() {
+                s.flush();
+            }
             let blocks = formatter.map(|f| f.join().expect("csv formatter"));
             let (parts, rows): (Vec<Vec<u8>>, Vec<_>) =
                 blocks.unwrap_or_default().into_iter().unzip();
