@@ -24,4 +24,5 @@ pub mod gtn;
 pub mod material;
 pub mod mpm;
 pub mod report;
+pub mod roots;
 pub mod tensor;

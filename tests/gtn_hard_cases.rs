@@ -754,34 +754,61 @@ fn near_failure_tangent_matches_differences() {
     assert!(err <= 1e-6, "relative error {err:e}");
 }
 
-/// Known defect (found in the third session, docs/notes/gtn.md "Tiny porosity in tension"):
-/// the growth of nearly closed voids in tension is not resolved. For f ≪ 1 the implicit step
-/// is homogeneous in f (Δε_v ≈ c f_{n+1}, c = (3/2) q1 q2 sinh(x) σ_y Δε_q/q), so the ratio
-/// f_{n+1}/f_n = 1/(1 − c) must not depend on f_n's magnitude. On uniaxial strain steps of
-/// 2e-3 the kernel matches 1/(1 − c) at c = 0.004 and 0.148 for f_0 = 1e-30 and 1e-12 alike.
-/// At the third step (x ≈ 6.4–7.5, c ≥ 1, where backward Euler has no small root) f_0 = 1e-12
-/// jumps to the growth branch (f = 9e-4) while f_0 = 1e-30 stays put: there R1's absolute
-/// floor (1e-16 Δε_q) accepts Δε_v = 0. The MPM studies' compacted voids (f ~ 1e-35) live in
-/// that regime. Run with `--ignored`.
+/// Goal: the growth of nearly closed voids in tension does not depend on their magnitude
+/// (docs/notes/gtn.md, "Tiny porosity in tension"; a defect until the fourth session, when
+/// R1's absolute floor accepted Δε_v = 0 for f ≲ 1e-16 sinh x and f_0 = 1e-30 never grew).
+///
+/// Reference, a closed form: for f ≪ 1 the implicit step is homogeneous in f, Δε_v = c f_{n+1}
+/// with c = (3/2) q1 q2 sinh(x) Δε_q at the von Mises state, so f_{n+1}/f_n = 1/(1 − c). On
+/// uniaxial strain steps of 2e-3 the von Mises path gives x = 2.5, 5.0, 7.5 and c = 0.0042,
+/// 0.148, 1.8. f_0 = 1e-30 takes the dilute closed form, 1e-12 the Newton solve, and 1e-20
+/// crosses between them. At c ≥ 1 backward Euler has no root near f_n: all three must reach
+/// the same root on the relaxed branch (f ≈ 9e-4).
 #[test]
-#[ignore = "known defect: tiny-porosity growth in tension (docs/notes/gtn.md)"]
 fn tiny_porosity_growth_is_scale_invariant() {
-    let ratios = |f0: f64| -> Vec<f64> {
-        let p = GtnParameters::gurson(IsotropicElasticity::new(2.07e11, 0.3).unwrap(), 2.07e8, f0);
+    let (young, nu, sy) = (2.07e11, 0.3, 2.07e8);
+    let (bulk, shear) = (young / (3.0 * (1.0 - 2.0 * nu)), young / (2.0 * (1.0 + nu)));
+    let step = 2e-3;
+    // von Mises uniaxial strain: σ_m = K ε, q_tr = q_n + 2G Δε, q = σ_y once plastic
+    let mut q_n = 0.0;
+    let closed_form: Vec<f64> = (1..=3)
+        .map(|k| {
+            let x = 1.5 * bulk * step * k as f64 / sy;
+            let q_tr = q_n + 2.0 * shear * step;
+            let deq = ((q_tr - sy) / (3.0 * shear)).max(0.0);
+            q_n = q_tr.min(sy);
+            1.5 * x.sinh() * deq
+        })
+        .collect();
+    assert!(closed_form[2] > 1.0, "{closed_form:?}");
+    let run = |f0: f64| -> Vec<f64> {
+        let p = GtnParameters::gurson(IsotropicElasticity::new(young, nu).unwrap(), sy, f0);
         let b = Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(p).unwrap();
-        let de = tensor::from_components([2e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let de = tensor::from_components([step, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let mut s = b.initial_state();
         (0..3)
             .map(|_| {
-                let u = b.update(&s, &de, Tangents::NONE).unwrap();
-                let r = u.state.porosity / s.porosity;
-                s = u.state;
-                r
+                s = b.update(&s, &de, Tangents::NONE).unwrap().state;
+                s.porosity
             })
             .collect()
     };
-    let (a, b) = (ratios(1e-30), ratios(1e-12));
-    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-        assert!((x / y - 1.0).abs() < 1e-6, "step {k}: {a:?} vs {b:?}");
+    let mut relaxed = Vec::new();
+    for f0 in [1e-30, 1e-20, 1e-12] {
+        let f = run(f0);
+        for (k, c) in closed_form.iter().take(2).enumerate() {
+            let previous = if k == 0 { f0 } else { f[k - 1] };
+            let ratio = f[k] / previous;
+            let expected = 1.0 / (1.0 - c);
+            assert!(
+                (ratio / expected - 1.0).abs() < 1e-6,
+                "f_0 = {f0:e}, step {k}: f_{{n+1}}/f_n = {ratio} against 1/(1 − c) = {expected}"
+            );
+        }
+        relaxed.push(f[2]);
+    }
+    assert!(relaxed[0] > 1e-4 && relaxed[0] < 1e-2, "{relaxed:?}");
+    for f in &relaxed[1..] {
+        assert!((f / relaxed[0] - 1.0).abs() < 1e-6, "{relaxed:?}");
     }
 }

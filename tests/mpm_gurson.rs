@@ -100,7 +100,7 @@ fn gurson_mesh_study_does_not_converge() {
     // nucleation. The compressive pulse compacts the voids: under plastic straining at
     // σ_m ≈ −5 GPa the exact Gurson rate d ln f/dε_q = (3/2) cosh(3σ_m/2σ_y)/(q/σ_y) ~ 1e16
     // closes them completely (f = 0, von Mises, theory A.4, E.5 caveat), and closed voids
-    // never regrow. So the fine levels do not spall (final u_fs ≈ 25 m/s, no pullback),
+    // never regrow (f = 0 is the growth law's invariant set). So the fine levels do not spall (final u_fs ≈ 25 m/s, no pullback),
     // while the coarse levels, whose few large steps leave some particles with f > 0, show a
     // spurious scab: the final free-surface velocity does not converge over the five levels.
     let s: Scene = toml::from_str(
@@ -147,7 +147,9 @@ fn gurson_mesh_study_does_not_converge() {
     let n = r.levels.len();
     let u: Vec<f64> = r.levels.iter().map(|l| l.signal.final_velocity).collect();
     // Compaction to f = 0 in nearly every particle on the two finest levels, and more with
-    // every refinement (measured 0.62, 0.83, 0.92, 0.96, 0.98).
+    // every refinement (measured 0.89, 0.93, 0.97, 0.98, 0.99; 0.62 … 0.98 before the fourth
+    // session's kernel, whose nearly closed voids could not regrow and so did not need to
+    // close).
     assert!(closed[n - 2..].iter().all(|c| *c > 0.95), "{closed:?}");
     assert!(closed.windows(2).all(|w| w[1] > w[0]), "{closed:?}");
     // No spall on the two finest levels: the free surface nearly comes to rest (< 10 % of v).
@@ -199,8 +201,8 @@ fn gurson_spall_window_localizes() {
     }
     let n = r.levels.len();
     assert!(f_max.windows(2).all(|w| w[1] > w[0]), "{f_max:?}");
-    // The peak porosity grows more than tenfold from the coarsest to the finest level (0.011 →
-    // 0.49; 0.53 before the contact stopped dissipating the impact, docs/notes/mpm3.md).
+    // The peak porosity grows more than tenfold from the coarsest to the finest level (0.026 →
+    // 0.65; 0.011 → 0.49 before the fourth session's tiny-porosity fix, docs/notes/gtn.md).
     assert!(
         f_max[n - 1] > 0.4 && f_max[n - 1] > 10.0 * f_max[0] && f_max[0] < 0.05,
         "{f_max:?}"

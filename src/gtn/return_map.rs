@@ -33,6 +33,7 @@ use super::parameters::PorosityUpdate;
 use super::porosity::{CoalescenceLaw, NucleationLaw};
 use super::yield_function::YieldTerms;
 use crate::error::MaterialError;
+use crate::roots;
 
 /// Newton iteration limit.
 const MAX_ITERATIONS: usize = 100;
@@ -55,10 +56,6 @@ const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// kernel of d8db63f. Below ½ f_n, |Δε_v| ≳ ½ f_n ≥ f and the recovery is exact to rounding.
 /// Nucleation acts only in tensile steps, where f ≥ f_n, so it never meets the ln f branch.
 const LOG_POROSITY_FRACTION: f64 = 0.5;
-
-/// Smallest f_n for which the reduced Newton starts from the radial return (see
-/// `Reduced::radial_start`): Δε_v is then resolved to ≤ 1e-8 of itself.
-const RADIAL_START_POROSITY: f64 = 1e-8;
 
 /// The elastic trial state of a step.
 #[derive(Debug, Clone, Copy)]
@@ -147,10 +144,13 @@ fn yield_residuals(
     let ds = t.d_s_hat(q2, &dl);
     let dp = t.d_p(&dl);
     let r1 = 2.0 * dev * t.p - 1.5 * q2 * deq * t.s_hat;
-    // the last term is an absolute floor: Δε_v resolved to 1e-16 of Δε_q (pure shear has
-    // R1 = 2Δε_v p alone, whose relative size cannot shrink below rounding)
-    let m1 =
-        (2.0 * dev * t.p).abs() + (1.5 * q2 * deq * t.s_hat).abs() + 1e-3 * (2.0 * deq * t.p).abs();
+    // The last term is a floor for pure shear, where R1 = 2Δε_v p alone and its relative
+    // size cannot shrink below rounding. It is ŝ's cosh twin, so it resolves Δε_v to 1e-16 of
+    // the growth scale f* Δε_q, not of Δε_q: an absolute floor accepted Δε_v = 0 for every
+    // f ≲ 1e-16 sinh x, and voids that small never grew (docs/notes/gtn.md, "Tiny porosity").
+    let m1 = (2.0 * dev * t.p).abs()
+        + (1.5 * q2 * deq * t.s_hat).abs()
+        + 1e-3 * (1.5 * q2 * deq * t.c_hat).abs();
     let mut d1 = [0.0; 4];
     for k in 0..4 {
         d1[k] = 2.0 * dev * dp[k] - 1.5 * q2 * deq * ds[k];
@@ -285,6 +285,9 @@ where
     sys.confirm_root = want_sensitivity;
     if let Some(closed) = closed_voids(&sys, false) {
         return Ok(closed);
+    }
+    if let Some(dilute) = dilute_voids(&sys) {
+        return Ok(dilute);
     }
     let (dev0, deq0) = sys.radial_start();
     let mut outcome = sys.newton(dev0, deq0);
@@ -456,14 +459,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
     fn radial_start(&self) -> (f64, f64) {
         let [q1, q2, q3] = self.q;
         let x = 1.5 * q2 * self.trial.sm / self.sy;
-        // Only where the tolerance resolves Δε_v relative to f. R1's floor accepts an error
-        // of 1e-16 Δε_q in Δε_v, which is the whole growth Δε_v ~ f Δε_q sinh x once
-        // f ≲ 1e-16 sinh x. There the start point decides f_{n+1}. Measured: with this start
-        // for every f, more nearly-closed voids of the 500 m/s MPM study regrew (closed
-        // fraction 0.965 instead of 0.98 at 62.5 µm), and the 150 m/s spall lost its pullback
-        // (docs/notes/gtn.md, "Speed work, third session"). So such points keep the trial
-        // start, as compaction does (x < 0).
-        if self.pinned || !(0.0..=30.0).contains(&x) || self.trial.f < RADIAL_START_POROSITY {
+        if self.pinned || !(0.0..=30.0).contains(&x) {
             return (0.0, 0.0);
         }
         let radial = |x: f64, f: f64| -> Option<(f64, f64)> {
@@ -707,34 +703,42 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             let ln_sinh = x + (-(-2.0 * x).exp()).ln_1p() - std::f64::consts::LN_2;
             a.ln() - (c * fs).ln() - ln_sinh
         };
-        if psi(hi) <= 0.0 {
+        let psi_hi = psi(hi);
+        if psi_hi <= 0.0 {
             return sign * hi;
         }
-        let mut a = 0.5 * hi;
-        for _ in 0..200 {
+        // bisection in log space while the bracket spans decades (ψ is ln-linear there) ...
+        let (mut psi_lo, mut psi_hi) = (f64::NEG_INFINITY, psi_hi);
+        let mut a = 1e-3 * hi;
+        while lo == 0.0 || hi / lo > 4.0 {
             let v = psi(a);
             if v > 0.0 {
-                hi = a;
+                (hi, psi_hi) = (a, v);
             } else {
-                lo = a;
+                (lo, psi_lo) = (a, v);
             }
-            // a start point only: Newton polishes it
-            if hi - lo <= 1e-12 * hi {
-                break;
-            }
-            // bisection in log space while the bracket spans decades, plain bisection after
-            a = if lo > 0.0 && hi / lo > 4.0 {
+            a = if lo == 0.0 {
+                1e-3 * hi
+            } else {
                 (lo * hi).sqrt()
-            } else if lo == 0.0 {
-                hi * 1e-3
-            } else {
-                0.5 * (lo + hi)
             };
-            if a <= lo || a >= hi {
-                break;
+            if !(a > lo && a < hi) || hi < f64::MIN_POSITIVE {
+                return sign * 0.5 * (lo + hi);
             }
         }
-        sign * 0.5 * (lo + hi)
+        // ... then regula falsi: a start point only, Newton polishes it
+        let r = roots::illinois(
+            psi,
+            roots::Bracket {
+                a: lo,
+                ga: psi_lo,
+                b: hi,
+                gb: psi_hi,
+            },
+            |lo, hi| hi - lo <= 1e-12 * hi,
+            200,
+        );
+        sign * 0.5 * (r.a + r.b)
     }
 }
 
@@ -766,17 +770,19 @@ fn bracket_reduced<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<(f64, f64)
             return None;
         }
     }
-    for _ in 0..200 {
-        let mid = (lo * hi).sqrt();
-        if phi(mid).0 > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi / lo - 1.0 < 1e-6 {
-            break;
-        }
-    }
+    // regula falsi in ln μ (Φ is smooth in it), to the same 1e-6 as bisection needed
+    let r = roots::illinois(
+        |ln_mu| phi(ln_mu.exp()).0,
+        roots::Bracket {
+            a: lo.ln(),
+            ga: phi(lo).0,
+            b: hi.ln(),
+            gb: phi(hi).0,
+        },
+        |a, b| b - a < 1e-6,
+        200,
+    );
+    let hi = r.b.exp();
     let (_, dev, deq) = phi(hi);
     Some((dev, deq))
 }
@@ -1206,6 +1212,78 @@ fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<
         sensitivity: Some([
             [0.0, 0.0],
             [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
+        ]),
+    }))
+}
+
+/// Largest 2 q1 f cosh x for which the voids are dilute (see [`dilute_voids`]).
+const DILUTE_VOIDS: f64 = 1e-18;
+/// Largest growth factor c handled by [`dilute_voids`]; beyond it f_{n+1} = f_n/(1 − c) is
+/// near the fold at c = 1 and the general solve decides.
+const DILUTE_GROWTH: f64 = 0.5;
+
+/// The dilute-void branch (no hardening, no nucleation): voids so small that they change the
+/// yield function below rounding, 2 q1 f cosh x ≤ 1e-18, leave the stress at von Mises radial
+/// return, and normality then makes their growth linear in f (backward Euler in time):
+///
+/// ```text
+/// Δε_q = (q_tr − σ_y)/(3G),   q = σ_y,   c = (3/2) q1 q2 sinh(x_tr) Δε_q
+/// Δε_v = c f_{n+1},   f_{n+1} = f_n/(1 − c)      (|c| ≤ ½, f_{n+1} still dilute)
+/// ```
+///
+/// This is the root of the 2×2 system to rounding (its R1 and R4 at S = (q/σ_y)² + O(1e-18)),
+/// without the Newton iterations that the compacted voids of a flyer-plate target (f ~ 1e-35,
+/// every plastic step of the compressive pulse) would cost; it also resolves Δε_v relative
+/// to f, which an absolute tolerance could not.
+fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<Return> {
+    let trial = &sys.trial;
+    let [q1, q2, _] = sys.q;
+    let sy = sys.sy;
+    // cosh x ≥ 1: the cheap test first, so that porous points pay one comparison
+    if 2.0 * q1 * trial.f > DILUTE_VOIDS || sys.pinned || trial.q <= sy {
+        return None;
+    }
+    let x = 1.5 * q2 * trial.sm / sy;
+    // |x| ≤ 40 keeps cosh finite and is far beyond any dilute plastic state
+    if x.abs() > 40.0 {
+        return None;
+    }
+    let cosh = x.cosh();
+    if 2.0 * q1 * trial.f * cosh > DILUTE_VOIDS {
+        return None;
+    }
+    let three_g = 3.0 * sys.g;
+    let deq = (trial.q - sy) / three_g;
+    let growth = 1.5 * q1 * q2 * x.sinh();
+    let c = growth * deq;
+    if c.abs() > DILUTE_GROWTH {
+        return None;
+    }
+    let f = trial.f / (1.0 - c);
+    if 2.0 * q1 * f * cosh > DILUTE_VOIDS {
+        return None;
+    }
+    let dev = c * f;
+    let sm = trial.sm - sys.k * dev;
+    let q = sy;
+    let (fs, kappa) = sys.coalescence.effective(f);
+    // dΔε_v = f_n/(1 − c)² dc,  dc/dσ_m,tr = (3 q2/(2σ_y)) coth(x) c,  dc/dq_tr = growth/(3G)
+    let dev_dc = trial.f / ((1.0 - c) * (1.0 - c));
+    let dc_dsm = 1.5 * q2 / sy * 1.5 * q1 * q2 * cosh * deq;
+    Some(Return::Plastic(Plastic {
+        dev,
+        deq,
+        em: trial.em + (sm * dev + q * deq) / ((1.0 - f) * sy),
+        f,
+        sm,
+        q,
+        sy,
+        fs,
+        kappa,
+        nucleating: false,
+        sensitivity: Some([
+            [dev_dc * dc_dsm, dev_dc * growth / three_g],
+            [0.0, 1.0 / three_g],
         ]),
     }))
 }

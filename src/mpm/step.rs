@@ -467,21 +467,39 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
     }
 }
 
-/// Deepest halving of a strain increment in [`update_with_substeps`] (2⁶ = 64 pieces).
-pub const MAX_SUBSTEP_DEPTH: u32 = 6;
+/// Deepest halving of a strain increment in [`update_with_substeps`] (a piece is at least
+/// 2⁻¹⁰ of the increment).
+pub const MAX_SUBSTEP_DEPTH: u32 = 10;
 
-/// Integrates `Δε` with the behaviour, splitting it into 2, 4, … 64 equal substeps when the
-/// kernel's local Newton solve does not converge or an update violates the second law
-/// (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map); returns the update and
-/// the pieces used.
+/// Largest growth factor of the porosity f_{k+1}/f_k accepted in one piece of an increment.
 ///
 /// ```text
-/// Δε = Σ_k Δε/2^d  (d = 0 … 6),   plastic and decohesion dissipation summed over the pieces
+/// tiny f, one implicit piece:  f_{k+1} = f_k/(1 − c),   continuum:  f_{k+1} = f_k e^c,
+/// c = (3/2) q1 q2 sinh(x) σ_y Δε_q/q,   f_{k+1}/f_k ≤ 1.1  ⇔  c ≤ 0.091  (ln-growth error ≤ 5 %)
+/// ```
+/// Why: behind the compaction wave the voids are nearly closed (f ~ 1e-35) and regrow in the
+/// tensile pulse at a rate ∝ sinh x, i.e. e-fold within a few 10⁻⁴ of strain. One explicit
+/// step then has c ≫ 1, where the implicit growth has no root near f_k and the return map's
+/// only root is far away on the relaxed branch (docs/notes/gtn.md, "Tiny porosity in tension").
+/// The bound keeps every piece on the branch that starts at f_k. Unlike a kernel error it is
+/// an accuracy control: at [`MAX_SUBSTEP_DEPTH`] the piece is accepted as it is.
+pub const MAX_POROSITY_GROWTH: f64 = 1.1;
+
+/// Integrates `Δε` with the behaviour, halving a piece recursively when the kernel's local
+/// Newton solve does not converge or has no solution, when an update violates the second law
+/// (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map), or when the porosity
+/// grows by more than [`MAX_POROSITY_GROWTH`] in the piece; returns the update and the pieces
+/// used.
+///
+/// ```text
+/// Δε = Σ_k Δε_k,  Δε_k = Δε/2^{d_k}  (d_k = 0 … 10),   dissipation summed over the pieces
 /// ```
 /// Why: behind the impact shock the strain increment of one explicit step can be several
 /// 10⁻³ on a point whose voids have just closed (f ~ 1e-7), where a return map may stall;
 /// halving the increment is the standard remedy (MFront's substepping) and does not change
-/// the converged answer. Any other kernel error, or no convergence at 64 pieces, is returned.
+/// the converged answer. Halving only the pieces that need it keeps the regrowth of closed
+/// voids (hundreds of pieces) cheap. Any other kernel error, or a failure at the deepest
+/// halving, is returned.
 pub fn update_with_substeps<B: Behaviour>(
     behaviour: &B,
     state: &B::State,
@@ -489,62 +507,69 @@ pub fn update_with_substeps<B: Behaviour>(
 ) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
     // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
     let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
-    // The common case: one piece, no clone of the state.
-    match behaviour.update(state, strain_increment, Tangents::NONE) {
-        Ok(u) if u.plastic_dissipation >= -dissipation_tolerance => return Ok((u, 1)),
-        Ok(_)
-        | Err(
-            crate::error::MaterialError::NotConverged { .. }
-            | crate::error::MaterialError::NoSolution { .. },
-        ) => {}
+    substep(behaviour, state, strain_increment, 0, dissipation_tolerance)
+}
+
+/// One piece of [`update_with_substeps`] at halving depth `depth`.
+fn substep<B: Behaviour>(
+    behaviour: &B,
+    state: &B::State,
+    increment: &Mandel,
+    depth: u32,
+    dissipation_tolerance: f64,
+) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
+    use crate::error::MaterialError;
+    // halvings for the next pieces: one, or as many as a growth refusal asks for
+    let mut halvings = 1;
+    let refusal = match behaviour.update(state, increment, Tangents::NONE) {
+        Ok(u) if u.plastic_dissipation < -dissipation_tolerance => MaterialError::NotConverged {
+            solver: "mpm acceptance of the update (negative plastic dissipation)",
+            iterations: 1 << depth,
+            residual: u.plastic_dissipation,
+        },
+        Ok(u) => {
+            let (f, growth) = (behaviour.porosity(state), behaviour.porosity(&u.state));
+            // growth from f = 0 is nucleation, which the bound does not limit
+            if depth == MAX_SUBSTEP_DEPTH || growth <= MAX_POROSITY_GROWTH * f || f == 0.0 {
+                return Ok((u, 1));
+            }
+            // f_{k+1}/f_k = 1/(1 − c) on the branch from f_k: c/N per piece meets the bound
+            let c = 1.0 - f / growth;
+            let pieces = c / (1.0 - 1.0 / MAX_POROSITY_GROWTH);
+            halvings = (pieces.log2().ceil() as u32).clamp(1, MAX_SUBSTEP_DEPTH - depth);
+            MaterialError::NotConverged {
+                solver: "mpm porosity growth bound",
+                iterations: 1 << depth,
+                residual: growth / f,
+            }
+        }
+        Err(e @ (MaterialError::NotConverged { .. } | MaterialError::NoSolution { .. })) => e,
         Err(e) => return Err(e),
+    };
+    if depth == MAX_SUBSTEP_DEPTH {
+        return Err(refusal);
     }
-    let mut depth = 1;
-    loop {
-        let pieces = 1usize << depth;
-        let de = strain_increment / pieces as f64;
-        let mut current = state.clone();
-        let (mut plastic, mut decohesion) = (0.0, 0.0);
-        let mut failure = None;
-        for _ in 0..pieces {
-            match behaviour.update(&current, &de, Tangents::NONE) {
-                Ok(u) if u.plastic_dissipation < -dissipation_tolerance => {
-                    failure = Some(crate::error::MaterialError::NotConverged {
-                        solver: "mpm acceptance of the update (negative plastic dissipation)",
-                        iterations: pieces,
-                        residual: u.plastic_dissipation,
-                    });
-                    break;
-                }
-                Ok(u) => {
-                    plastic += u.plastic_dissipation;
-                    decohesion += u.decohesion_dissipation;
-                    current = u.state;
-                }
-                Err(e) => {
-                    failure = Some(e);
-                    break;
-                }
-            }
-        }
-        match failure {
-            None => {
-                return Ok((
-                    crate::material::Update {
-                        state: current,
-                        plastic_dissipation: plastic,
-                        decohesion_dissipation: decohesion,
-                    },
-                    pieces,
-                ))
-            }
-            Some(
-                crate::error::MaterialError::NotConverged { .. }
-                | crate::error::MaterialError::NoSolution { .. },
-            ) if depth < MAX_SUBSTEP_DEPTH => depth += 1,
-            Some(e) => return Err(e),
-        }
+    let piece = increment / f64::from(1u32 << halvings);
+    let mut total = crate::material::Update {
+        state: state.clone(),
+        plastic_dissipation: 0.0,
+        decohesion_dissipation: 0.0,
+    };
+    let mut used = 0;
+    for _ in 0..1u32 << halvings {
+        let (u, n) = substep(
+            behaviour,
+            &total.state,
+            &piece,
+            depth + halvings,
+            dissipation_tolerance,
+        )?;
+        total.state = u.state;
+        total.plastic_dissipation += u.plastic_dissipation;
+        total.decohesion_dissipation += u.decohesion_dissipation;
+        used += n;
     }
+    Ok((total, used))
 }
 
 #[cfg(test)]
@@ -638,10 +663,10 @@ mod tests {
         let elastic = Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap());
         let mut de = Mandel::zeros();
         de[0] = 1e-2;
-        // Still too large after 64 pieces: the kernel's error is returned.
+        // Still too large after 1024 pieces: the kernel's error is returned.
         let b = Picky {
             elastic,
-            limit: 1e-5,
+            limit: 1e-6,
             dissipation: 0.0,
         };
         assert!(matches!(
@@ -668,6 +693,89 @@ mod tests {
             update_with_substeps(&elastic, &Mandel::zeros(), &de),
             Err(crate::error::MaterialError::NonFinite(_))
         ));
+    }
+
+    /// Voids that grow as backward Euler does for tiny f: f_{n+1} = f_n/(1 − k|Δε|).
+    struct Voids {
+        elastic: Elastic,
+        rate: f64,
+    }
+
+    impl Behaviour for Voids {
+        type State = (Mandel, f64);
+        fn elasticity(&self) -> &IsotropicElasticity {
+            &self.elastic.elasticity
+        }
+        fn stress_scale(&self) -> f64 {
+            1e8
+        }
+        fn initial_state(&self) -> (Mandel, f64) {
+            (Mandel::zeros(), 0.0)
+        }
+        fn update(
+            &self,
+            state: &(Mandel, f64),
+            de: &Mandel,
+            tangents: Tangents<'_>,
+        ) -> Result<crate::material::Update<(Mandel, f64)>, crate::error::MaterialError> {
+            let c = self.rate * de.norm();
+            // past the fold a far root: the voids jump to 0.5
+            let f = if c < 1.0 { state.1 / (1.0 - c) } else { 0.5 };
+            let u = self.elastic.update(&state.0, de, tangents)?;
+            Ok(crate::material::Update {
+                state: (u.state, f),
+                plastic_dissipation: 0.0,
+                decohesion_dissipation: 0.0,
+            })
+        }
+        fn stress(&self, state: &(Mandel, f64)) -> Mandel {
+            state.0
+        }
+        fn porosity(&self, state: &(Mandel, f64)) -> f64 {
+            state.1
+        }
+    }
+
+    #[test]
+    fn porosity_growth_bound_works() {
+        // c = 3 in one increment: e^3 = 20.1 in the continuum, no root near f_n in one piece
+        let b = Voids {
+            elastic: Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap()),
+            rate: 300.0,
+        };
+        let mut de = Mandel::zeros();
+        de[0] = 1e-2;
+        let f0 = 1e-30;
+        let (u, pieces) = update_with_substeps(&b, &(Mandel::zeros(), f0), &de).unwrap();
+        // every piece grows f by at most 1.1: c/N ≤ 1 − 1/1.1
+        let c = 3.0;
+        assert!(
+            pieces as f64 >= c / (1.0 - 1.0 / MAX_POROSITY_GROWTH),
+            "{pieces}"
+        );
+        // and the product of the pieces is backward Euler's at that N, within 5 % of e^c
+        let n = pieces as f64;
+        assert_relative_eq!(u.state.1, f0 / (1.0 - c / n).powf(n), max_relative = 1e-12);
+        assert_relative_eq!(u.state.1 / f0, c.exp(), max_relative = 0.1);
+        // growth from f = 0 (nucleation) is not limited: one piece, even to the far root
+        let (u, one) = update_with_substeps(&b, &(Mandel::zeros(), 0.0), &de).unwrap();
+        assert_eq!((u.state.1, one), (0.5, 1));
+    }
+
+    #[test]
+    fn porosity_growth_bound_handles_errors() {
+        // growth faster than the deepest halving can bound is accepted, not an error: the
+        // bound is an accuracy control
+        let b = Voids {
+            elastic: Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap()),
+            rate: 1e7,
+        };
+        let mut de = Mandel::zeros();
+        de[0] = 1e-2;
+        let (u, pieces) = update_with_substeps(&b, &(Mandel::zeros(), 1e-30), &de).unwrap();
+        // the first piece of the deepest halving reaches the far root; the others keep it
+        assert_eq!(u.state.1, 0.5);
+        assert!(pieces > 1 && pieces < 1 << MAX_SUBSTEP_DEPTH, "{pieces}");
     }
 
     #[test]
