@@ -286,14 +286,20 @@ where
     if let Some(closed) = closed_voids(&sys, false) {
         return Ok(closed);
     }
-    if let Some(dilute) = dilute_voids(&sys) {
-        return Ok(dilute);
-    }
-    let (dev0, deq0) = sys.radial_start();
-    let mut outcome = sys.newton(dev0, deq0);
-    if outcome.is_err() && (dev0, deq0) != (0.0, 0.0) {
-        outcome = sys.newton(0.0, 0.0);
-    }
+    let mut outcome = match dilute_voids(&sys) {
+        Dilute::Solved(dilute) => return Ok(dilute),
+        // no root near f_n: only the bracket reaches the relaxed branch
+        Dilute::PastFold => Err(sys.eval(0.0, 0.0)),
+        Dilute::No => {
+            let (dev0, deq0) = sys.radial_start();
+            let outcome = sys.newton(dev0, deq0);
+            if outcome.is_err() && (dev0, deq0) != (0.0, 0.0) {
+                sys.newton(0.0, 0.0)
+            } else {
+                outcome
+            }
+        }
+    };
     if outcome.is_err() {
         match bracket_reduced(&sys) {
             Some((dev, deq)) => outcome = sys.newton(dev, deq),
@@ -629,6 +635,10 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 if clamped != dn {
                     dn = clamped;
                     known = None;
+                }
+                // clamped back onto the iterate: shorter steps would land there as well
+                if dn == dev && qn == deq {
+                    break;
                 }
                 if alpha == 1.0 && quadratic && !log_f && (self.pinned || qn == deq + step[1]) {
                     if let Some((f, f_dev)) = known {
@@ -1222,6 +1232,17 @@ const DILUTE_VOIDS: f64 = 1e-18;
 /// near the fold at c = 1 and the general solve decides.
 const DILUTE_GROWTH: f64 = 0.5;
 
+/// What [`dilute_voids`] found.
+enum Dilute {
+    /// The dilute closed form.
+    Solved(Return),
+    /// Dilute voids with c ≥ 1: backward Euler has no root near f_n (its growth f_n/(1 − c)
+    /// has passed the fold), so Newton from the trial state cannot converge.
+    PastFold,
+    /// Not dilute, or near the fold: the general solve decides.
+    No,
+}
+
 /// The dilute-void branch (no hardening, no nucleation): voids so small that they change the
 /// yield function below rounding, 2 q1 f cosh x ≤ 1e-18, leave the stress at von Mises radial
 /// return, and normality then makes their growth linear in f (backward Euler in time):
@@ -1235,33 +1256,36 @@ const DILUTE_GROWTH: f64 = 0.5;
 /// without the Newton iterations that the compacted voids of a flyer-plate target (f ~ 1e-35,
 /// every plastic step of the compressive pulse) would cost; it also resolves Δε_v relative
 /// to f, which an absolute tolerance could not.
-fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<Return> {
+fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Dilute {
     let trial = &sys.trial;
     let [q1, q2, _] = sys.q;
     let sy = sys.sy;
     // cosh x ≥ 1: the cheap test first, so that porous points pay one comparison
     if 2.0 * q1 * trial.f > DILUTE_VOIDS || sys.pinned || trial.q <= sy {
-        return None;
+        return Dilute::No;
     }
     let x = 1.5 * q2 * trial.sm / sy;
     // |x| ≤ 40 keeps cosh finite and is far beyond any dilute plastic state
     if x.abs() > 40.0 {
-        return None;
+        return Dilute::No;
     }
     let cosh = x.cosh();
     if 2.0 * q1 * trial.f * cosh > DILUTE_VOIDS {
-        return None;
+        return Dilute::No;
     }
     let three_g = 3.0 * sys.g;
     let deq = (trial.q - sy) / three_g;
     let growth = 1.5 * q1 * q2 * x.sinh();
     let c = growth * deq;
+    if c >= 1.0 {
+        return Dilute::PastFold;
+    }
     if c.abs() > DILUTE_GROWTH {
-        return None;
+        return Dilute::No;
     }
     let f = trial.f / (1.0 - c);
     if 2.0 * q1 * f * cosh > DILUTE_VOIDS {
-        return None;
+        return Dilute::No;
     }
     let dev = c * f;
     let sm = trial.sm - sys.k * dev;
@@ -1270,7 +1294,7 @@ fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Option<Return> {
     // dΔε_v = f_n/(1 − c)² dc,  dc/dσ_m,tr = (3 q2/(2σ_y)) coth(x) c,  dc/dq_tr = growth/(3G)
     let dev_dc = trial.f / ((1.0 - c) * (1.0 - c));
     let dc_dsm = 1.5 * q2 / sy * 1.5 * q1 * q2 * cosh * deq;
-    Some(Return::Plastic(Plastic {
+    Dilute::Solved(Return::Plastic(Plastic {
         dev,
         deq,
         em: trial.em + (sm * dev + q * deq) / ((1.0 - f) * sy),

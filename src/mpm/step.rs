@@ -485,21 +485,23 @@ pub const MAX_SUBSTEP_DEPTH: u32 = 10;
 /// an accuracy control: at [`MAX_SUBSTEP_DEPTH`] the piece is accepted as it is.
 pub const MAX_POROSITY_GROWTH: f64 = 1.1;
 
-/// Integrates `Δε` with the behaviour, halving a piece recursively when the kernel's local
-/// Newton solve does not converge or has no solution, when an update violates the second law
-/// (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map), or when the porosity
-/// grows by more than [`MAX_POROSITY_GROWTH`] in the piece; returns the update and the pieces
-/// used.
+/// Integrates `Δε` with the behaviour in pieces of 2^−d of it, refining d when the kernel's
+/// local Newton solve does not converge or has no solution, when an update violates the
+/// second law (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map), or when the
+/// porosity grows by more than [`MAX_POROSITY_GROWTH`] in a piece; returns the update and the
+/// pieces used.
 ///
 /// ```text
-/// Δε = Σ_k Δε_k,  Δε_k = Δε/2^{d_k}  (d_k = 0 … 10),   dissipation summed over the pieces
+/// Δε = Σ_k Δε/2^{d_k}   (d_k = 0 … 10),   dissipation summed over the pieces
+/// growth refused at f_{k+1}/f_k = r:  c = 1 − 1/r,  d += ⌈log2(c/(1 − 1/1.1))⌉
+/// piece accepted with 2c ≤ 1 − 1/1.1 (or no growth):  d −= 1 where the pieces realign
 /// ```
 /// Why: behind the impact shock the strain increment of one explicit step can be several
 /// 10⁻³ on a point whose voids have just closed (f ~ 1e-7), where a return map may stall;
-/// halving the increment is the standard remedy (MFront's substepping) and does not change
-/// the converged answer. Halving only the pieces that need it keeps the regrowth of closed
-/// voids (hundreds of pieces) cheap. Any other kernel error, or a failure at the deepest
-/// halving, is returned.
+/// cutting the increment is the standard remedy (MFront's substepping) and does not change
+/// the converged answer. The regrowth of nearly closed voids needs hundreds of pieces, so the
+/// piece size is adapted as the increment is crossed (each refused size is tried once, not
+/// once per piece). Any other kernel error, or a failure at the finest piece, is returned.
 pub fn update_with_substeps<B: Behaviour>(
     behaviour: &B,
     state: &B::State,
@@ -507,69 +509,99 @@ pub fn update_with_substeps<B: Behaviour>(
 ) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
     // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
     let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
-    substep(behaviour, state, strain_increment, 0, dissipation_tolerance)
-}
-
-/// One piece of [`update_with_substeps`] at halving depth `depth`.
-fn substep<B: Behaviour>(
-    behaviour: &B,
-    state: &B::State,
-    increment: &Mandel,
-    depth: u32,
-    dissipation_tolerance: f64,
-) -> Result<(crate::material::Update<B::State>, usize), crate::error::MaterialError> {
-    use crate::error::MaterialError;
-    // halvings for the next pieces: one, or as many as a growth refusal asks for
-    let mut halvings = 1;
-    let refusal = match behaviour.update(state, increment, Tangents::NONE) {
-        Ok(u) if u.plastic_dissipation < -dissipation_tolerance => MaterialError::NotConverged {
-            solver: "mpm acceptance of the update (negative plastic dissipation)",
-            iterations: 1 << depth,
-            residual: u.plastic_dissipation,
-        },
-        Ok(u) => {
-            let (f, growth) = (behaviour.porosity(state), behaviour.porosity(&u.state));
-            // growth from f = 0 is nucleation, which the bound does not limit
-            if depth == MAX_SUBSTEP_DEPTH || growth <= MAX_POROSITY_GROWTH * f || f == 0.0 {
-                return Ok((u, 1));
-            }
-            // f_{k+1}/f_k = 1/(1 − c) on the branch from f_k: c/N per piece meets the bound
-            let c = 1.0 - f / growth;
-            let pieces = c / (1.0 - 1.0 / MAX_POROSITY_GROWTH);
-            halvings = (pieces.log2().ceil() as u32).clamp(1, MAX_SUBSTEP_DEPTH - depth);
-            MaterialError::NotConverged {
-                solver: "mpm porosity growth bound",
-                iterations: 1 << depth,
-                residual: growth / f,
-            }
-        }
-        Err(e @ (MaterialError::NotConverged { .. } | MaterialError::NoSolution { .. })) => e,
-        Err(e) => return Err(e),
+    // The common case: one piece, no clone of the state.
+    let mut depth = match piece(behaviour, state, strain_increment, 0, dissipation_tolerance)? {
+        Piece::Accepted(u, _) => return Ok((u, 1)),
+        Piece::Refused(_, halvings) => halvings,
     };
-    if depth == MAX_SUBSTEP_DEPTH {
-        return Err(refusal);
-    }
-    let piece = increment / f64::from(1u32 << halvings);
+    // position in the increment, in units of its finest piece
+    let end = 1u64 << MAX_SUBSTEP_DEPTH;
+    let mut position = 0u64;
     let mut total = crate::material::Update {
         state: state.clone(),
         plastic_dissipation: 0.0,
         decohesion_dissipation: 0.0,
     };
-    let mut used = 0;
-    for _ in 0..1u32 << halvings {
-        let (u, n) = substep(
+    let mut pieces = 0;
+    while position < end {
+        let increment = strain_increment / f64::from(1u32 << depth);
+        match piece(
             behaviour,
             &total.state,
-            &piece,
-            depth + halvings,
+            &increment,
+            depth,
             dissipation_tolerance,
-        )?;
-        total.state = u.state;
-        total.plastic_dissipation += u.plastic_dissipation;
-        total.decohesion_dissipation += u.decohesion_dissipation;
-        used += n;
+        )? {
+            Piece::Accepted(u, coarsen) => {
+                total.state = u.state;
+                total.plastic_dissipation += u.plastic_dissipation;
+                total.decohesion_dissipation += u.decohesion_dissipation;
+                pieces += 1;
+                position += 1 << (MAX_SUBSTEP_DEPTH - depth);
+                if coarsen && depth > 1 && position % (1 << (MAX_SUBSTEP_DEPTH - depth + 1)) == 0 {
+                    depth -= 1;
+                }
+            }
+            Piece::Refused(error, _) if depth == MAX_SUBSTEP_DEPTH => return Err(error),
+            Piece::Refused(_, halvings) => depth = (depth + halvings).min(MAX_SUBSTEP_DEPTH),
+        }
     }
-    Ok((total, used))
+    Ok((total, pieces))
+}
+
+/// Outcome of one piece of [`update_with_substeps`].
+enum Piece<S> {
+    /// Accepted; `true` if a piece twice as large would likely have been accepted too.
+    Accepted(crate::material::Update<S>, bool),
+    /// Refused, with the reason and the halvings the next try needs.
+    Refused(crate::error::MaterialError, u32),
+}
+
+/// Integrates one piece at depth `depth` and decides whether it is accepted.
+fn piece<B: Behaviour>(
+    behaviour: &B,
+    state: &B::State,
+    increment: &Mandel,
+    depth: u32,
+    dissipation_tolerance: f64,
+) -> Result<Piece<B::State>, crate::error::MaterialError> {
+    use crate::error::MaterialError;
+    let bound = 1.0 - 1.0 / MAX_POROSITY_GROWTH;
+    match behaviour.update(state, increment, Tangents::NONE) {
+        Ok(u) if u.plastic_dissipation < -dissipation_tolerance => Ok(Piece::Refused(
+            MaterialError::NotConverged {
+                solver: "mpm acceptance of the update (negative plastic dissipation)",
+                iterations: 1 << depth,
+                residual: u.plastic_dissipation,
+            },
+            1,
+        )),
+        Ok(u) => {
+            let (f, grown) = (behaviour.porosity(state), behaviour.porosity(&u.state));
+            // growth from f = 0 is nucleation, which the bound does not limit
+            if f == 0.0 || grown <= f {
+                return Ok(Piece::Accepted(u, true));
+            }
+            // f_{k+1}/f_k = 1/(1 − c) on the branch from f_k: c/N per piece meets the bound
+            let c = 1.0 - f / grown;
+            if depth == MAX_SUBSTEP_DEPTH || c <= bound {
+                return Ok(Piece::Accepted(u, 2.0 * c <= bound));
+            }
+            let halvings = ((c / bound).log2().ceil() as u32).max(1);
+            Ok(Piece::Refused(
+                MaterialError::NotConverged {
+                    solver: "mpm porosity growth bound",
+                    iterations: 1 << depth,
+                    residual: grown / f,
+                },
+                halvings,
+            ))
+        }
+        Err(e @ (MaterialError::NotConverged { .. } | MaterialError::NoSolution { .. })) => {
+            Ok(Piece::Refused(e, 1))
+        }
+        Err(e) => Err(e),
+    }
 }
 
 #[cfg(test)]
@@ -773,7 +805,7 @@ mod tests {
         let mut de = Mandel::zeros();
         de[0] = 1e-2;
         let (u, pieces) = update_with_substeps(&b, &(Mandel::zeros(), 1e-30), &de).unwrap();
-        // the first piece of the deepest halving reaches the far root; the others keep it
+        // the first piece of the finest size reaches the far root; the others keep it
         assert_eq!(u.state.1, 0.5);
         assert!(pieces > 1 && pieces < 1 << MAX_SUBSTEP_DEPTH, "{pieces}");
     }
