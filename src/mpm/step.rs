@@ -538,7 +538,10 @@ pub fn update_with_substeps<B: Behaviour>(
                 total.decohesion_dissipation += u.decohesion_dissipation;
                 pieces += 1;
                 position += 1 << (MAX_SUBSTEP_DEPTH - depth);
-                if coarsen && depth > 1 && position % (1 << (MAX_SUBSTEP_DEPTH - depth + 1)) == 0 {
+                if coarsen
+                    && depth > 1
+                    && position.is_multiple_of(1 << (MAX_SUBSTEP_DEPTH - depth + 1))
+                {
                     depth -= 1;
                 }
             }
