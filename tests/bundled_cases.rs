@@ -74,7 +74,7 @@ fn streamed_history_matches_the_results() {
     let written = std::fs::read(out.join("history.csv")).unwrap();
     let prep = voidlab::app::point::prepare(&file, &text).unwrap();
     let pr = voidlab::app::point::simulate(&prep, &prep.path).unwrap();
-    assert!(pr.history_csv.is_none(), "simulate alone formats nothing");
+    assert!(pr.history_file.is_none(), "simulate alone writes nothing");
     assert_eq!(written, pr.results.history.to_csv().unwrap());
     assert_eq!(
         written.iter().filter(|&&c| c == b'\n').count(),

@@ -130,7 +130,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
 }
 
 /// The results of a point run, ready for checks and outputs.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PointResults {
     /// What checks read.
     pub results: RunResults,
@@ -149,8 +149,9 @@ pub struct PointResults {
     /// `det A(n)/det A^e` over the hemisphere at the onset (or at the lowest ratio), for a plot:
     /// (label, rows of (polar, azimuth, ratio)).
     pub hemisphere: Option<HemisphereField>,
-    /// history.csv's row lines, formatted during the run (`None`: format from `results`).
-    pub history_csv: Option<Vec<Vec<u8>>>,
+    /// history.csv, written during the run under a temporary name (`None`: write it from
+    /// `results`); [`write_outputs`] renames it into place.
+    pub history_file: Option<report::StagedFile>,
 }
 
 fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<Option<f64>> {
@@ -296,8 +297,8 @@ fn collect_rows<S, P: SampleColumns>(
 struct Simulate<'a> {
     prep: &'a PreparedPoint,
     path: &'a LoadingPath,
-    /// Format history.csv on a second thread while the run goes on (`voidlab run`).
-    stream_csv: bool,
+    /// Where to stream history.csv while the run goes on (`voidlab run` only).
+    history_to: Option<&'a Path>,
 }
 
 /// Rows per block sent to the formatting thread: small, so that little is left to format
@@ -347,17 +348,25 @@ impl Simulate<'_> {
             .decohesion
             .as_ref()
             .and_then(|d| d.effective_length);
-        let (run, collected, history_csv) = std::thread::scope(|scope| {
+        let (run, collected, history_file) = std::thread::scope(|scope| {
             let (tx, rx) = std::sync::mpsc::channel::<Vec<Vec<Option<f64>>>>();
-            // each block comes back with its text, to become the history table's rows
-            let formatter = self.stream_csv.then(|| {
+            // history.csv is written block by block on the other core; each block comes back
+            // to become the history table's rows
+            let writer = self.history_to.map(|dest| {
+                let header = report::csv_header(&columns::<P::Sample>(with_crack));
                 scope.spawn(move || {
-                    rx.iter()
-                        .map(|rows| (report::csv_rows(&rows), rows))
-                        .collect::<Vec<_>>()
+                    let header = header.map_err(|e| report::ReportError::at(dest, e))?;
+                    let mut file = report::StagedFile::create(dest)?;
+                    file.write(&header)?;
+                    let mut blocks = Vec::new();
+                    for rows in rx.iter() {
+                        file.write(&report::csv_rows(&rows))?;
+                        blocks.push(rows);
+                    }
+                    Ok::<_, report::ReportError>((file, blocks))
                 })
             });
-            let mut stream = self.stream_csv.then(|| RowStream {
+            let mut stream = writer.is_some().then(|| RowStream {
                 block: Vec::new(),
                 to_formatter: tx,
             });
@@ -366,26 +375,29 @@ impl Simulate<'_> {
                     s.push(history_row(r, with_crack));
                 }
             });
-            // the last block; dropping the sender then ends the formatter's loop
+            // the last block; dropping the sender then ends the writer's loop
             if let Some(mut s) = stream.take() {
                 s.flush();
             }
-            let blocks = formatter.map(|f| f.join().expect("csv formatter"));
-            let (parts, rows): (Vec<Vec<u8>>, Vec<_>) =
-                blocks.unwrap_or_default().into_iter().unzip();
-            let collected = run.as_ref().ok().map(|r| {
-                if self.stream_csv {
-                    collect_rows(r, rows.into_iter().flatten().collect(), le, with_crack)
-                } else {
-                    collect(r, le, with_crack)
+            let written = writer.map(|w| w.join().expect("history writer"));
+            let (file, rows) = match written {
+                Some(Ok((file, blocks))) => (Some(Ok(file)), Some(blocks)),
+                Some(Err(e)) => (Some(Err(e)), None),
+                None => (None, None),
+            };
+            let collected = run.as_ref().ok().map(|r| match rows {
+                Some(blocks) => {
+                    collect_rows(r, blocks.into_iter().flatten().collect(), le, with_crack)
                 }
+                None => collect(r, le, with_crack),
             });
-            (run, collected, self.stream_csv.then_some(parts))
+            (run, collected, file)
         });
         let run = run.map_err(|e| AppError::Run {
             file: self.prep.file.clone(),
             message: e.to_string(),
         })?;
+        let history_file = history_file.transpose().map_err(AppError::from)?;
         let (results, onset_json) = collected.expect("collected for a finished run");
         let mut effects: Vec<String> = b.effects().iter().map(|s| s.to_string()).collect();
         effects.extend(extra_effects.iter().map(|s| s.to_string()));
@@ -422,7 +434,7 @@ impl Simulate<'_> {
             compute_seconds: start.elapsed().as_secs_f64(),
             onset_json,
             hemisphere,
-            history_csv,
+            history_file,
         })
     }
 }
@@ -445,18 +457,18 @@ impl BehaviourVisitor for Simulate<'_> {
 
 /// Runs the prepared case along `path` (the case's own path, or a refined one).
 pub fn simulate(prep: &PreparedPoint, path: &LoadingPath) -> Result<PointResults, AppError> {
-    simulate_with(prep, path, false)
+    simulate_with(prep, path, None)
 }
 
 fn simulate_with(
     prep: &PreparedPoint,
     path: &LoadingPath,
-    stream_csv: bool,
+    history_to: Option<&Path>,
 ) -> Result<PointResults, AppError> {
     let sim = Simulate {
         prep,
         path,
-        stream_csv,
+        history_to,
     };
     build::dispatch(&prep.spec, sim)
         .map_err(|e| AppError::Case(build::parameter_error(&prep.file, &e)))?
@@ -588,22 +600,15 @@ fn bifurcation_plots(prep: &PreparedPoint, pr: &PointResults, out: &Path) -> Res
 /// Writes `history.csv`, the plots and, last, `summary.json`.
 pub fn write_outputs(
     prep: &PreparedPoint,
-    pr: &PointResults,
+    pr: &mut PointResults,
     outcomes: &[CheckOutcome],
     out: &Path,
     start: Instant,
 ) -> Result<Value, AppError> {
     let history = &pr.results.history;
     let history_path = out.join("history.csv");
-    match &pr.history_csv {
-        Some(rows) => {
-            let header = report::csv_header(&history.columns)
-                .map_err(|e| report::ReportError::at(&history_path, e))?;
-            let parts: Vec<&[u8]> = std::iter::once(header.as_slice())
-                .chain(rows.iter().map(Vec::as_slice))
-                .collect();
-            report::atomic_write_parts(&history_path, &parts)?;
-        }
+    match pr.history_file.take() {
+        Some(file) => file.commit()?,
         None => history.write_csv(&history_path)?,
     }
     if prep.case.output.plots {
@@ -659,9 +664,9 @@ pub fn write_outputs(
 pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
     let start = Instant::now();
     let prep = prepare(file, text)?;
-    let pr = simulate_with(&prep, &prep.path, true)?;
+    let mut pr = simulate_with(&prep, &prep.path, Some(&out.join("history.csv")))?;
     let outcomes = evaluate_checks(&prep, &pr.results);
-    let summary = write_outputs(&prep, &pr, &outcomes, out, start)?;
+    let summary = write_outputs(&prep, &mut pr, &outcomes, out, start)?;
     Ok(CaseOutcome {
         file: file.to_path_buf(),
         kind: Kind::Point,

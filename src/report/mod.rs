@@ -48,7 +48,7 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".tmp-{}-{}", std::process::id(), name))
 }
 
-/// Writes `bytes` to `path` atomically: temporary file, flush, then rename.
+/// Writes `bytes` to `path` atomically: temporary file, then rename (see [`StagedFile`]).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     atomic_write_parts(path, &[bytes])
 }
@@ -56,25 +56,72 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 /// [`atomic_write`] of the concatenation of `parts`, without forming it in memory (a long
 /// history is a few MB: the copy and its page faults were a tenth of the output time).
 pub fn atomic_write_parts<P: AsRef<[u8]>>(path: &Path, parts: &[P]) -> Result<(), ReportError> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
+    let mut staged = StagedFile::create(path)?;
+    for part in parts {
+        staged.write(part.as_ref())?;
+    }
+    staged.commit()
+}
+
+/// A result file written under a temporary name and renamed into place by [`Self::commit`].
+///
+/// A run that fails, panics or returns early drops it uncommitted, and the temporary file is
+/// removed: the destination keeps its previous content or stays absent, never half-written.
+/// Writing can therefore go on while the run computes (the point driver streams its history
+/// this way), with only the rename left for the end. There is no `fsync`: it protects only
+/// against a crash of the operating system, not of the run, and it cost 2–3 ms of a
+/// 10,000-step point run's ~33 ms (the plots, written by [`atomic_render`], never had one).
+#[derive(Debug)]
+pub struct StagedFile {
+    file: Option<fs::File>,
+    tmp: PathBuf,
+    dest: PathBuf,
+}
+
+impl StagedFile {
+    /// Creates the temporary sibling of `dest` (and `dest`'s folder if needed).
+    pub fn create(dest: &Path) -> Result<Self, ReportError> {
+        if let Some(dir) = dest.parent() {
+            if !dir.as_os_str().is_empty() {
+                fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
+            }
+        }
+        let tmp = temporary_path(dest);
+        let file = fs::File::create(&tmp).map_err(|e| ReportError::at(dest, e))?;
+        Ok(Self {
+            file: Some(file),
+            tmp,
+            dest: dest.to_path_buf(),
+        })
+    }
+
+    /// Appends `bytes`.
+    pub fn write(&mut self, bytes: &[u8]) -> Result<(), ReportError> {
+        let file = self
+            .file
+            .as_mut()
+            .expect("a staged file is open until committed");
+        file.write_all(bytes)
+            .map_err(|e| ReportError::at(&self.dest, e))
+    }
+
+    /// Closes the file and renames it into place.
+    pub fn commit(mut self) -> Result<(), ReportError> {
+        drop(self.file.take());
+        fs::rename(&self.tmp, &self.dest).map_err(|e| {
+            let _ = fs::remove_file(&self.tmp);
+            ReportError::at(&self.dest, e)
+        })
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        // uncommitted (a failed run): the temporary file goes
+        if self.file.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
         }
     }
-    let tmp = temporary_path(path);
-    let result = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        for part in parts {
-            f.write_all(part.as_ref())?;
-        }
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(ReportError::at(path, e));
-    }
-    Ok(())
 }
 
 /// Renders with `render` into a temporary sibling of `path`, then renames it into place.
@@ -250,6 +297,47 @@ mod tests {
             0,
             "the partial file is removed"
         );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn staged_file_works() {
+        let d = scratch("staged");
+        let p = d.join("h.csv");
+        fs::create_dir_all(&d).unwrap();
+        fs::write(&p, b"old").unwrap();
+        let mut f = StagedFile::create(&p).unwrap();
+        f.write(b"a,b\n").unwrap();
+        // the destination keeps its previous content until the commit
+        assert_eq!(fs::read(&p).unwrap(), b"old");
+        f.write(b"1,2\n").unwrap();
+        f.commit().unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"a,b\n1,2\n");
+        assert_eq!(
+            fs::read_dir(&d).unwrap().count(),
+            1,
+            "no temporary file left"
+        );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn staged_file_handles_errors() {
+        // dropped uncommitted (a failed run): nothing appears, and the temporary file goes
+        let d = scratch("staged-drop");
+        let p = d.join("h.csv");
+        {
+            let mut f = StagedFile::create(&p).unwrap();
+            f.write(b"partial").unwrap();
+            assert_eq!(fs::read_dir(&d).unwrap().count(), 1);
+        }
+        assert!(!p.exists());
+        assert_eq!(fs::read_dir(&d).unwrap().count(), 0);
+        // a destination whose folder cannot exist is an error naming it
+        let blocked = d.join("file");
+        fs::write(&blocked, b"").unwrap();
+        let e = StagedFile::create(&blocked.join("h.csv")).unwrap_err();
+        assert!(e.to_string().contains("file"), "{e}");
         let _ = fs::remove_dir_all(&d);
     }
 
