@@ -109,8 +109,12 @@ struct Cursor<S> {
     strain: Mandel,
     state: S,
     ledger: EnergyLedger,
-    /// Strain rate of the last sub-step, for the initial guess of the next one.
+    /// Mean strain rate of the last sub-step, for the initial guess of the next one.
     rate: Mandel,
+    /// Change of the mean rate per unit time between the last two sub-steps.
+    rate_slope: Mandel,
+    /// Length of the last sub-step (0 before the first).
+    last_dt: f64,
 }
 
 impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
@@ -123,7 +127,12 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
         stats: &mut (usize, usize),
     ) -> Result<P::Sample, (StepFailure, usize)> {
         let dt = t_end - cur.time;
-        let guess = cur.strain + cur.rate * dt;
+        // Quadratic predictor: the mean rates of the last two sub-steps sit at their
+        // midpoints; extrapolated to the midpoint of this one. It leaves a first residual of
+        // ~2 tolerances instead of ~2,000, so a quarter of the steps of a smooth path converge
+        // with the first update (10,000-step MFront case).
+        let rate = cur.rate + cur.rate_slope * (0.5 * (cur.last_dt + dt));
+        let guess = cur.strain + rate * dt;
         let targets = self.path.targets(t_end);
         match solve_step(
             self.behaviour,
@@ -151,7 +160,14 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                     .probe
                     .sample(self.behaviour, &sol.update, &sol.tangents);
                 if dt > 0.0 {
-                    cur.rate = de / dt;
+                    let rate = de / dt;
+                    cur.rate_slope = if cur.last_dt > 0.0 {
+                        (rate - cur.rate) / (0.5 * (cur.last_dt + dt))
+                    } else {
+                        Mandel::zeros()
+                    };
+                    cur.rate = rate;
+                    cur.last_dt = dt;
                 }
                 cur.time = t_end;
                 cur.strain = sol.strain;
@@ -240,6 +256,8 @@ pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
         state: behaviour.initial_state(),
         ledger: EnergyLedger::default(),
         rate: Mandel::zeros(),
+        rate_slope: Mandel::zeros(),
+        last_dt: 0.0,
     };
     let times = path.step_times();
     let mut records = Vec::with_capacity(times.len() + 1);
@@ -272,6 +290,8 @@ pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
                             .expect("records keep their state when the probe tracks an onset"),
                         ledger: r.ledger,
                         rate: rate_n,
+                        rate_slope: Mandel::zeros(),
+                        last_dt: 0.0,
                     };
                     onset = Some(locate_onset(&ctx, &start, t, g0, g1, k + 1, &mut stats));
                 }
@@ -310,6 +330,8 @@ fn locate_onset<B: Behaviour, P: StepProbe<B>>(
             state: start.state.clone(),
             ledger: start.ledger,
             rate: start.rate,
+            rate_slope: start.rate_slope,
+            last_dt: start.last_dt,
         };
         let s = ctx.advance(&mut c, t, 0, stats).ok()?;
         let g = P::indicator(&s)?;
