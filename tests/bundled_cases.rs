@@ -82,3 +82,25 @@ fn streamed_history_matches_the_results() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Goal: the mixed-control predictor is second order (docs/benchmarks.md, "Fourth session,
+/// point pipeline"). On the MFront triaxiality-1 path at 10,000 steps, extrapolating the mean
+/// rates of the last two steps leaves a first residual of ~2 tolerances, so a quarter of the
+/// steps need no Newton correction: 7,376 iterations, against 10,447 with the last rate held.
+#[test]
+fn quadratic_predictor_saves_newton_iterations() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases/point/mfront_gtn_triaxiality1.toml");
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("steps = [500]", "steps = [10000]");
+    let prep = voidlab::app::point::prepare(&file, &text).unwrap();
+    let pr = voidlab::app::point::simulate(&prep, &prep.path).unwrap();
+    assert_eq!(pr.steps, 10_000);
+    assert_eq!(pr.extra_substeps, 0);
+    assert!(
+        pr.iterations < 8_000,
+        "{} Newton iterations for 10,000 steps",
+        pr.iterations
+    );
+}
