@@ -214,6 +214,23 @@ fn gurson_spall_window_localizes() {
         let s = l.signal.spall_strength.expect("a pullback signal");
         assert!(s > 1e9 && s < 2e9, "{s}");
     }
+    // The dissipation of the damage band (particles with f > 2 f_0) shrinks with the cell
+    // size once the band has formed: 22.0, 15.3, 12.9 kJ/m² on the finest three levels
+    // (19.3 and 22.1 on the coarser two), while D_pl of the whole target, dominated by the
+    // compaction, converges (186.7, 186.8, 186.5 kJ/m²).
+    let band: Vec<f64> = r
+        .levels
+        .iter()
+        .map(|l| l.localized_plastic_dissipation)
+        .collect();
+    assert!(band[n - 3..].windows(2).all(|w| w[1] < w[0]), "{band:?}");
+    let band_max = band.iter().cloned().fold(0.0, f64::max);
+    assert!(band[n - 1] < 0.7 * band_max, "{band:?}");
+    let d_pl: Vec<f64> = r.levels.iter().map(|l| l.ledger.plastic).collect();
+    assert!(
+        (d_pl[n - 1] / d_pl[n - 3] - 1.0).abs() < 0.01,
+        "whole-target D_pl of the finest three: {d_pl:?}"
+    );
     // Not converged: the final free-surface velocity differs by > 5 % between levels.
     let u: Vec<f64> = r.levels.iter().map(|l| l.signal.final_velocity).collect();
     let spread =

@@ -4,8 +4,9 @@
 //!   velocity sweep adds a fourth column `impact_velocity`;
 //! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs;
 //! - `profiles.csv`: final-state `impact_velocity,cell_size,body,x,stress,porosity,
-//!   matrix_plastic_strain,failed,decohesion_dissipation` per particle (the last in J/m²:
-//!   the particle's share of D_dec; > 0 marks a started crack);
+//!   matrix_plastic_strain,failed,decohesion_dissipation,plastic_dissipation` per particle
+//!   (the last two in J/m²: the particle's shares of D_dec and D_pl; D_dec > 0 marks a started
+//!   crack);
 //! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm).
 //!
 //! The `levels` array for `summary.json` is returned, not written: the caller adds it to the
@@ -41,8 +42,9 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
 /// ```
 /// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
 /// `dissipated_viscous_per_area`, `half_step_work_per_area` (the ledger's time-centring
-/// term, energy.rs), `max_energy_error`, `interface_gap` and
-/// `substepped_updates`.
+/// term, energy.rs), `max_energy_error`, `interface_gap`, `substepped_updates` and
+/// `dissipated_plastic_localized_per_area` (the damage band's, see
+/// [`crate::mpm::study::localized_plastic_dissipation`]).
 /// Absent values (no pullback) are `null`.
 pub fn levels_json(result: &StudyResult) -> Value {
     Value::Array(
@@ -70,6 +72,8 @@ pub fn levels_json(result: &StudyResult) -> Value {
                     "max_energy_error": json_number(l.max_energy_error),
                     "interface_gap": json_number(l.interface_gap),
                     "substepped_updates": l.substepped_updates,
+                    "dissipated_plastic_localized_per_area":
+                        json_number(l.localized_plastic_dissipation),
                 })
             })
             .collect(),
@@ -124,6 +128,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
         "matrix_plastic_strain",
         "failed",
         "decohesion_dissipation",
+        "plastic_dissipation",
     ]);
     for l in &result.levels {
         let p = &l.profile;
@@ -138,6 +143,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
                 p.matrix_plastic_strain[i],
                 if p.failed[i] { 1.0 } else { 0.0 },
                 p.decohesion_dissipation[i],
+                p.plastic_dissipation[i],
             ]);
         }
     }

@@ -37,6 +37,8 @@ pub struct Profile {
     pub failed: Vec<bool>,
     /// Decohesion dissipation of the particle per unit area (J/m²); > 0 once its crack started.
     pub decohesion_dissipation: Vec<f64>,
+    /// Plastic dissipation of the particle per unit area (J/m²).
+    pub plastic_dissipation: Vec<f64>,
 }
 
 /// The result of one level (one cell size, one impact velocity).
@@ -66,6 +68,9 @@ pub struct LevelResult {
     pub max_cell_fraction: f64,
     /// Constitutive updates that needed substepping.
     pub substepped_updates: usize,
+    /// Plastic dissipation per area of the damage band (J/m²): the particles whose final
+    /// porosity exceeds twice the initial one (see [`localized_plastic_dissipation`]).
+    pub localized_plastic_dissipation: f64,
     /// Final momentum per area of the flyer and the target (kg/(m s)).
     pub body_momentum: [f64; 2],
     /// Final gap between flyer and target (m); positive once they have separated.
@@ -87,6 +92,29 @@ pub struct StudyResult {
     pub effects: Vec<&'static str>,
     /// One entry per (velocity, cell size), velocity outer, cell sizes in scene order.
     pub levels: Vec<LevelResult>,
+}
+
+/// Plastic dissipation per area of the damage band of a final state.
+///
+/// ```text
+/// D_band = Σ_p D_pl,p  over the particles with f_p > 2 f_0
+/// ```
+/// Why: D_pl of the whole domain is dominated by the compaction of the target in the
+/// compressive pulse, which converges with the mesh. The dissipation the seed's study is about
+/// is the spall's, and pure softening localizes it in a band one particle wide, so it shrinks
+/// with the cell size. Twice the initial porosity marks the voids that regrew beyond their
+/// initial size. A dense material (f_0 = 0) has no band.
+pub fn localized_plastic_dissipation(profile: &Profile, initial_porosity: f64) -> f64 {
+    if initial_porosity <= 0.0 {
+        return 0.0;
+    }
+    profile
+        .porosity
+        .iter()
+        .zip(&profile.plastic_dissipation)
+        .filter(|(f, _)| **f > 2.0 * initial_porosity)
+        .map(|(_, d)| d)
+        .sum()
 }
 
 /// Runs one level to `end_time`; `progress(t/t_end)` is called now and then.
@@ -130,7 +158,9 @@ pub fn run_level<B: Behaviour>(
         matrix_plastic_strain: p.state.iter().map(|s| b.matrix_plastic_strain(s)).collect(),
         failed: p.state.iter().map(|s| b.failed(s)).collect(),
         decohesion_dissipation: p.decohesion_dissipation.clone(),
+        plastic_dissipation: p.plastic_dissipation.clone(),
     };
+    let localized = localized_plastic_dissipation(&profile, b.porosity(&b.initial_state()));
     Ok(LevelResult {
         impact_velocity,
         cell_size,
@@ -144,6 +174,7 @@ pub fn run_level<B: Behaviour>(
         max_energy_error: max_error,
         max_cell_fraction: sim.max_cell_fraction,
         substepped_updates: sim.substepped_updates,
+        localized_plastic_dissipation: localized,
         body_momentum: [sim.body_momentum(FLYER), sim.body_momentum(TARGET)],
         interface_gap: sim.interface_gap(),
         profile,
@@ -231,6 +262,24 @@ mod tests {
         cell_sizes = [1e-3, 5e-4]
         cfl = 0.5
     "#;
+
+    #[test]
+    fn localized_plastic_dissipation_works() {
+        let profile = Profile {
+            body: vec![1; 4],
+            position: vec![0.0, 1.0, 2.0, 3.0],
+            stress: vec![0.0; 4],
+            porosity: vec![0.005, 0.019, 0.021, 0.3],
+            matrix_plastic_strain: vec![0.0; 4],
+            failed: vec![false; 4],
+            decohesion_dissipation: vec![0.0; 4],
+            plastic_dissipation: vec![1.0, 2.0, 4.0, 8.0],
+        };
+        // the band is f > 2 f_0 = 0.02: the last two particles
+        assert_eq!(localized_plastic_dissipation(&profile, 0.01), 12.0);
+        // a dense material has no band
+        assert_eq!(localized_plastic_dissipation(&profile, 0.0), 0.0);
+    }
 
     #[test]
     fn run_study_works() {
