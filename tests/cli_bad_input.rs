@@ -31,6 +31,14 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Runs `voidlab run` on `text`; returns (exit code, stderr, whether summary.json exists).
 fn run(name: &str, text: &str) -> (i32, String, bool) {
+    let (code, stderr, left) = run_listing(name, text);
+    let summary = left.iter().any(|f| f == "summary.json");
+    (code, stderr, summary)
+}
+
+/// Runs `voidlab run` on `text`; returns (exit code, stderr, the files left in the output
+/// folder).
+fn run_listing(name: &str, text: &str) -> (i32, String, Vec<String>) {
     let d = scratch(name);
     let case = d.join(format!("{name}.toml"));
     std::fs::write(&case, text).unwrap();
@@ -43,9 +51,14 @@ fn run(name: &str, text: &str) -> (i32, String, bool) {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-    let summary = out.join("summary.json").exists();
+    let left = std::fs::read_dir(&out)
+        .map(|r| {
+            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
     let _ = std::fs::remove_dir_all(&d);
-    (o.status.code().unwrap_or(-1), stderr, summary)
+    (o.status.code().unwrap_or(-1), stderr, left)
 }
 
 fn assert_bad(name: &str, text: &str, expected: &[&str]) {
@@ -264,26 +277,11 @@ quantity = "s11"
 value = 4e8
 tolerance = 1e-9
 "#;
-    let d = scratch("failed-run");
-    let case = d.join("failed-run.toml");
-    std::fs::write(&case, text).unwrap();
-    let out = d.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_voidlab"))
-        .arg("run")
-        .arg(&case)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    let (code, stderr, left) = run_listing("failed-run", text);
+    assert_eq!(code, 2, "{stderr}");
     assert!(
         stderr.contains("failed-run.toml") && stderr.contains("could not finish"),
         "{stderr}"
     );
-    let left: Vec<_> = std::fs::read_dir(&out)
-        .map(|r| r.map(|e| e.unwrap().file_name()).collect())
-        .unwrap_or_default();
     assert!(left.is_empty(), "left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&d);
 }
