@@ -707,14 +707,14 @@ fn closed_voids_nucleating_in_tension_take_the_growth_branch() {
     assert!(u.plastic_dissipation > 0.0);
 }
 
-/// Known limitation, found by a 200,000-case `gtn_properties` run: at a nearly failed point
-/// (coalescence, f = 0.197 with f_F = 0.2, so f* = 0.98 f_u and σ ≈ 1 % of σ_0) the consistent
-/// tangent is 400× softer than the elastic stiffness, and it differs from central differences
-/// (stable from h = 1e-6 to 1e-8) by 5.7e-6 of its largest entry. That is 1.4e-8 of the elastic
-/// stiffness: the rounding of C − (plastic correction), which the ≤ 1e-6 criterion relative to
-/// the softened tangent cannot absorb. Run with `--ignored`.
+/// Goal: the consistent tangent matches central differences (≤ 1e-6) next to failure too.
+/// Found by a 200,000-case `gtn_properties` run: coalescence with f = 0.197 and f_F = 0.2, so
+/// f* = 0.98 f_u and σ ≈ 1 % of σ_0; the tangent is 400× softer than the elastic stiffness.
+/// It failed at 5.7e-6 until the fourth session. The tangent was right: the differences came
+/// from the updates without a tangent, which took their last Newton step unconfirmed on the
+/// assumption that the error left is |R|². Here the convergence constant is ~1e3, and Δε_q was
+/// 2.5e-11 off (docs/notes/gtn.md, "Rare cases found by long property runs").
 #[test]
-#[ignore = "known limitation: tangent rounding at f* = 0.98 f_u (docs/notes/gtn.md)"]
 fn near_failure_tangent_matches_differences() {
     let p = property_set(10f64.powf(-0.8626141987104614), true, false);
     let b = Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(p).unwrap();

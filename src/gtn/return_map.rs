@@ -560,6 +560,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         let mut e = self.eval(dev, deq);
         let mut iterations = 0;
         let mut ok = e.converged(TOLERANCE);
+        // relative size of the last full Newton step (None before the first)
+        let mut last_step: Option<f64> = None;
         while !ok && iterations < MAX_ITERATIONS {
             iterations += 1;
             // with f > 0 iterate in (ln f, Δε_q): near closed voids R1, R2 are nearly linear
@@ -592,7 +594,16 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             // the consistent tangent is wanted: the Jacobian of the last evaluated iterate
             // differs from the root's by O(|step|) ≲ 1e-7, which a Richardson check of the
             // tangent and an onset location at 1e-9 of a step do see.
-            let quadratic = !self.confirm_root && e.converged(QUADRATIC_REGIME);
+            //
+            // |R|² is the error only up to the convergence constant C of e_{k+1} = C e_k², and
+            // near failure C reaches 1e3 (an unconfirmed Δε_q 2.5e-11 off, whose variation was
+            // 6e-6 of a 400×-softened tangent). C is measured from the last two steps instead,
+            // C ≈ |s_k|/|s_{k−1}|², and the step is taken unconfirmed only if C |s_k|² ≤ 1e-15.
+            let step_rel =
+                (step[0].abs() / dev.abs().max(1e-300)).max(step[1].abs() / deq.abs().max(1e-300));
+            let predicted = last_step.map_or(f64::INFINITY, |s| step_rel.powi(3) / (s * s));
+            let quadratic =
+                !self.confirm_root && e.converged(QUADRATIC_REGIME) && predicted <= 1e-15;
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
@@ -661,6 +672,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
                 });
                 let en = self.eval_with(dn, qn, porosity);
                 if en.norm_as(form) <= (1.0 - 1e-4 * alpha) * r_old || en.converged(TOLERANCE) {
+                    last_step = (alpha == 1.0).then_some(step_rel);
                     dev = dn;
                     deq = qn;
                     e = en;
