@@ -599,11 +599,15 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             // near failure C reaches 1e3 (an unconfirmed Δε_q 2.5e-11 off, whose variation was
             // 6e-6 of a 400×-softened tangent). C is measured from the last two steps instead,
             // C ≈ |s_k|/|s_{k−1}|², and the step is taken unconfirmed only if C |s_k|² ≤ 1e-15.
-            let step_rel =
-                (step[0].abs() / dev.abs().max(1e-300)).max(step[1].abs() / deq.abs().max(1e-300));
-            let predicted = last_step.map_or(f64::INFINITY, |s| step_rel.powi(3) / (s * s));
-            let quadratic =
-                !self.confirm_root && e.converged(QUADRATIC_REGIME) && predicted <= 1e-15;
+            // (a return with the tangent always confirms, so it skips the estimate)
+            let step_rel = if self.confirm_root {
+                f64::INFINITY
+            } else {
+                (step[0].abs() / dev.abs().max(1e-300)).max(step[1].abs() / deq.abs().max(1e-300))
+            };
+            let quadratic = !self.confirm_root
+                && e.converged(QUADRATIC_REGIME)
+                && last_step.is_some_and(|s| step_rel.powi(3) / (s * s) <= 1e-15);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
