@@ -18,6 +18,7 @@ pub mod decohesion;
 pub mod driver;
 pub mod elastic;
 pub mod elasticity;
+pub mod elementary;
 pub mod error;
 pub mod formulas;
 pub mod gtn;

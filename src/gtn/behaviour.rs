@@ -417,7 +417,7 @@ where
         let ratio = if q_tr > 0.0 { pl.q / q_tr } else { 0.0 };
         let stress = pl.sm * tensor::identity() + ratio * s_tr;
         if let Some(d) = tangents.consistent {
-            *d = tangent::consistent_tangent(k, g, p.q1, p.q2, &n, q_tr, &pl)?;
+            tangent::consistent_tangent(k, g, p.q1, p.q2, &n, q_tr, &pl, d)?;
         }
         if let Some(d) = tangents.continuum {
             *d = tangent::continuum_tangent(

@@ -33,7 +33,7 @@ use super::parameters::PorosityUpdate;
 use super::porosity::{CoalescenceLaw, NucleationLaw};
 use super::yield_function::YieldTerms;
 use crate::error::MaterialError;
-use crate::roots;
+use crate::{elementary, roots};
 
 /// Newton iteration limit.
 const MAX_ITERATIONS: usize = 100;
@@ -188,7 +188,7 @@ impl YieldResiduals {
 fn explicit_porosity(update: PorosityUpdate, fn_: f64, nucleated: f64, dev: f64) -> (f64, f64) {
     match update {
         PorosityUpdate::Exponential => {
-            let growth = (1.0 - fn_) * (-dev).exp_m1();
+            let growth = (1.0 - fn_) * elementary::exp_m1(-dev);
             (fn_ - growth + nucleated, (1.0 - fn_) + growth)
         }
         PorosityUpdate::BackwardEuler => {

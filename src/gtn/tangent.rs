@@ -14,7 +14,9 @@ use crate::tensor::{self, Mandel, Mandel4};
 /// (a, b) = d(Δε_v, Δε_q)/d(σ_m,tr, q_tr) = −J⁻¹ [R_,σm_tr, R_,q_tr]
 /// r = Δε_q/q_tr   (q_tr > 0),   r = 2Δε_v/(σ_y² Φ_m + 6G Δε_v)   (q_tr = 0, the limit)
 /// ```
-/// `n` is N = (3/2) s_tr/q_tr, or zero when q_tr = 0.
+/// `n` is N = (3/2) s_tr/q_tr, or zero when q_tr = 0. D is written into `out` (the caller's
+/// storage: returning the 288-byte matrix cost a `memcpy` per plastic update); on an error
+/// `out` is left unchanged.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn consistent_tangent(
     bulk: f64,
@@ -24,7 +26,8 @@ pub(crate) fn consistent_tangent(
     n: &Mandel,
     q_tr: f64,
     pl: &Plastic,
-) -> Result<Mandel4, MaterialError> {
+    out: &mut Mandel4,
+) -> Result<(), MaterialError> {
     let [[a_v, b_v], [a_q, b_q]] = pl.sensitivity.ok_or(MaterialError::NonFinite(
         "gtn tangent without sensitivities",
     ))?;
@@ -55,12 +58,15 @@ pub(crate) fn consistent_tangent(
         return Err(MaterialError::NonFinite("gtn consistent tangent"));
     }
     let i = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
-    Ok(Mandel4::from_fn(|row, col| {
-        let diagonal = if row == col { alpha } else { 0.0 };
-        diagonal
-            + i[row] * (beta * i[col] + delta * n[col])
-            + n[row] * (gamma * n[col] + epsilon * i[col])
-    }))
+    for col in 0..6 {
+        for row in 0..6 {
+            let diagonal = if row == col { alpha } else { 0.0 };
+            out[(row, col)] = diagonal
+                + i[row] * (beta * i[col] + delta * n[col])
+                + n[row] * (gamma * n[col] + epsilon * i[col]);
+        }
+    }
+    Ok(())
 }
 
 /// Continuum (rate) tangent at the end of a plastic step (theory A.7).
