@@ -7,6 +7,7 @@
 //! References: theory A.4 (safeguards), A.5 (special cases), B.1, B.2; `gtn::behaviour` docs.
 
 use voidlab::elasticity::IsotropicElasticity;
+use voidlab::error::MaterialError;
 use voidlab::gtn::closed_form::{hydrostatic_limit_stress, hydrostatic_path};
 use voidlab::gtn::*;
 use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents};
@@ -811,4 +812,182 @@ fn tiny_porosity_growth_is_scale_invariant() {
     for f in &relaxed[1..] {
         assert!((f / relaxed[0] - 1.0).abs() < 1e-6, "{relaxed:?}");
     }
+}
+
+/// Goal: where the voids close within one step under extreme compression, the return map's two
+/// branches meet to within the rounding of the compaction, amplified by cosh x. The branches
+/// are the nearly closed porous root and the closed voids (f = 0, von Mises). Found by a
+/// 20,000-case random run of `tests/gtn_properties.rs` (seed 22), whose tangent check
+/// straddled the switch: its central differences erred by J/(2h) for a jump J.
+///
+/// Reference, an estimate from normality (theory A.5): the step compacts all voids,
+/// Δε_v ≈ −f_n = −1.55e-10, at x ≈ −40 with Δε_q ≈ 0.04, so the porous root keeps
+/// f* ≈ |Δε_v|/((3/2) q1 q2 |sinh x| Δε_q) ≈ 1.4e-26. That f* is where Δε_v is resolved only to
+/// its last bits, and the solve may as well stall onto f = 0. It still changes S by
+/// 2 q1 f* cosh x ≈ 5e-9, hence q by ≈ 2.5e-9 σ_y ≈ 0.5 Pa. The switch may cost that much, and
+/// no more (measured 0.28 Pa, against 5.5 GPa of mean stress).
+#[test]
+fn void_closure_jump_is_rounding_amplified() {
+    let mut p = property_set(10f64.powf(-9.8092551017912), true, true);
+    p.q1 = 1.5;
+    p.q3 = 2.25;
+    let b = Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(p).unwrap();
+    // the property run's vectors are Mandel components
+    let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
+    let preload = [
+        c([
+            6.0350907916320714e-6,
+            -8.49171083124308e-7,
+            -5.0586567413527e-6,
+            3.4123031703730516e-7,
+            -2.2065155064735495e-6,
+            1.1091577701503579e-5,
+        ]),
+        c([
+            -1.539686711666562e-5,
+            -1.1149273413060785e-5,
+            -5.6345564947998414e-5,
+            5.0655794310083245e-5,
+            -1.5183003324499132e-5,
+            -6.25589260317305e-5,
+        ]),
+        c([
+            4.3226345028849657e-7,
+            -4.197039064954045e-7,
+            -6.884164680825133e-8,
+            4.657973552084724e-7,
+            8.721799556460318e-7,
+            0.0,
+        ]),
+    ];
+    let step = c([
+        0.015438328789598015,
+        -0.009951493505995355,
+        -0.03739003500220437,
+        0.007873645698339322,
+        -0.038293717060515105,
+        0.00920486935809078,
+    ]);
+    let mut s = b.initial_state();
+    for de in &preload {
+        s = b.update(&s, de, Tangents::NONE).unwrap().state;
+    }
+    let mut d = Mandel4::zeros();
+    b.update(&s, &step, Tangents::consistent(&mut d)).unwrap();
+    // σ − D e along e11 across the switch: steps of 2.9e-9 in strain change it by ≤ 3e-3 Pa
+    // where the response is smooth, so any larger change is the jump
+    let (mut closed, mut porous, mut jump) = (0, 0, 0.0_f64);
+    let mut previous: Option<Mandel> = None;
+    for k in -200..=200 {
+        let mut e = Mandel::zeros();
+        e[0] = 5.8e-7 * f64::from(k) / 200.0;
+        let u = b.update(&s, &(step + e), Tangents::NONE).unwrap();
+        check_state(b.parameters(), &u.state, "void closure scan");
+        if u.state.porosity == 0.0 {
+            closed += 1;
+        } else {
+            assert!(u.state.porosity < 1e-20, "f {:e}", u.state.porosity);
+            porous += 1;
+        }
+        let off_linear = u.state.stress - d * e;
+        if let Some(before) = previous {
+            jump = jump.max((off_linear - before).amax());
+        }
+        previous = Some(off_linear);
+    }
+    assert!(closed > 0 && porous > 0, "{closed} closed, {porous} porous");
+    assert!(jump <= 1e-8 * 2.07e8, "jump {jump:e} Pa");
+    // differences whose footprint J/(2h) of the jump is below 1e-6 agree with the tangent
+    let h = 4.0 * 5.8e-7;
+    let mut fd = Mandel4::zeros();
+    for j in 0..6 {
+        let mut e = Mandel::zeros();
+        e[j] = h;
+        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
+        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
+        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
+    }
+    let err = (fd - d).amax() / d.amax();
+    assert!(err <= 1e-6, "relative error {err:e}");
+}
+
+/// Goal: a large compressive step of a softening matrix whose implicit equations have no root
+/// is reported as `NoSolution`, never as a failed point or a non-converged solve, because cut
+/// into pieces it integrates. Found by a 20,000-case random run of `tests/gtn_properties.rs`
+/// (seed 44): H = −0.5 GPa, nucleation, backward Euler, f = 6.8 % after a tensile preload,
+/// then one shear-compression increment with tr Δε = −0.068.
+/// - At the full increment `picard` stopped on a false root at the softening bound, because
+///   its G(ε_M) was clamped to that bound, and Newton then failed (`NotConverged`).
+/// - 5 % larger, the closed-void branch found no root of Δ(σ_y,n + HΔ) = W_v and failed the
+///   point, although 64 pieces close the voids at ε_M = 0.38, far from the bound (0.414).
+///
+/// Reference: self-convergence of the cut path, and the softening bound
+/// ε_M,max = (10⁻³ − 1) σ_0/H, which a 5× larger increment reaches when cut.
+#[test]
+fn softening_compaction_large_step_is_cut_not_failed() {
+    let mut p = property_set(10f64.powf(-4.468606988753885), false, true);
+    p.hardening_modulus = -5e8;
+    p.porosity_update = PorosityUpdate::BackwardEuler;
+    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
+    // the property run's vectors are Mandel components
+    let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
+    let preload = c([
+        0.04544227773214318,
+        0.015022934436913656,
+        0.013084684349889407,
+        0.02524486674575399,
+        0.05043035968251123,
+        -0.0495647750683335,
+    ]);
+    let step = c([
+        0.01803404770511783,
+        -0.02435103502517109,
+        -0.061915720637343546,
+        -0.024615072934515102,
+        0.06056425805654119,
+        -0.02491051595135644,
+    ]);
+    let s = b
+        .update(&b.initial_state(), &preload, Tangents::NONE)
+        .unwrap()
+        .state;
+    for scale in [1.0, 1.05, 1.2] {
+        match b.update(&s, &(step * scale), Tangents::NONE) {
+            Err(MaterialError::NoSolution { .. }) => {}
+            other => panic!("scale {scale}: expected NoSolution, got {other:?}"),
+        }
+    }
+    let cut = |scale: f64, pieces: u32| -> GtnState {
+        let mut current = s;
+        for _ in 0..pieces {
+            current = b
+                .update(
+                    &current,
+                    &(step * (scale / f64::from(pieces))),
+                    Tangents::NONE,
+                )
+                .unwrap_or_else(|e| panic!("scale {scale}, {pieces} pieces: {e}"))
+                .state;
+        }
+        check_state(b.parameters(), &current, "cut path");
+        current
+    };
+    // the cut path converges at first order (backward Euler) to a sound, closed state
+    let (coarse, fine) = (cut(1.2, 256), cut(1.2, 1024));
+    assert!(!fine.failed && fine.porosity == 0.0, "{fine:?}");
+    let change = (coarse.matrix_plastic_strain - fine.matrix_plastic_strain).abs();
+    assert!(
+        change <= 2e-3 * fine.matrix_plastic_strain,
+        "ε_M change {change:e}"
+    );
+    assert!(fine.matrix_plastic_strain < 0.38, "{fine:?}");
+    // five times larger, the cut path softens the matrix to the floor: the point fails there
+    let em_max = (1e-3 - 1.0) * 2.07e8 / -5e8;
+    let failed = cut(5.0, 1024);
+    assert!(failed.failed, "{failed:?}");
+    assert!(
+        (failed.matrix_plastic_strain - em_max).abs() <= 2e-3 * em_max,
+        "ε_M {} against the bound {em_max}",
+        failed.matrix_plastic_strain
+    );
 }

@@ -168,11 +168,17 @@ impl BehaviourVisitor for Check {
             Some(m)
         };
         let h = 1e-7 * self.step.norm().max(1e-4) / 1e-2;
-        let (Some(f1), Some(f2)) = (fd(h), fd(2.0 * h)) else {
+        let (Some(f1), Some(f2), Some(f4)) = (fd(h), fd(2.0 * h), fd(4.0 * h)) else {
             return Ok(());
         };
-        // non-smooth (elastic/plastic switch, coalescence kink, void closure) ⇒ skip
-        if (f1 - f2).amax() > 1e-6 * d.amax() {
+        // Non-smooth responses (elastic/plastic switch, coalescence kink, void closure) are
+        // skipped. Central differences of a smooth response err by O(h²), so the differences
+        // of successive sizes shrink by 4 with h. A kink leaves them O(1). A jump J (void
+        // closure under extreme compression switches f ~ 1e-26 to f = 0, a 1e-9 change of σ:
+        // `void_closure_jump_is_rounding_amplified`) gives f(h) the error J/(2h), and the
+        // differences grow as h shrinks: detected by their ratio, above rounding noise.
+        let (d12, d24) = ((f1 - f2).amax(), (f2 - f4).amax());
+        if d12 > 1e-6 * d.amax() || (d12 > 1e-8 * d.amax() && d24 < 2.0 * d12) {
             return Ok(());
         }
         let err = (f1 - d).amax() / d.amax();

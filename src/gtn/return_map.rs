@@ -1117,7 +1117,7 @@ where
             // or the iteration had already driven the voids practically shut
             if trial.sm < 0.0 {
                 let dev = volumetric_of_porosity(update, trial.f, 0.0, 0.0);
-                match closed_full(model, trial, dev, want_sensitivity) {
+                match closed_full(model, trial, dev, want_sensitivity)? {
                     Return::Failed { em } if em.is_nan() => {}
                     Return::Plastic(pl) => {
                         let u = pl.q / pl.sy;
@@ -1336,7 +1336,15 @@ fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Dilute {
 /// W_v = σ_m Δε_v,c,  Δε_M σ_y(ε_M,n + Δε_M) = W_v + q Δε_q,
 /// plastic: q = σ_y,n + H Δε_M,  Δε_q = (q_tr − q)/(3G);   elastic deviator: Δε_q = 0
 /// ```
-fn closed_full<H, C, N>(model: &Gtn<H, C, N>, trial: &Trial, dev: f64, want: bool) -> Return
+/// `NoSolution` when a softening matrix has no root Δ of Δ(σ_y,n + HΔ) = W_v (the step must
+/// be cut); `Failed` with a NaN ε_M when closing the voids would leave the point in tension
+/// (not a closed-void step), and `Failed` at ε_M when σ_y falls below its floor.
+fn closed_full<H, C, N>(
+    model: &Gtn<H, C, N>,
+    trial: &Trial,
+    dev: f64,
+    want: bool,
+) -> Result<Return, MaterialError>
 where
     H: HardeningLaw,
     C: CoalescenceLaw,
@@ -1349,14 +1357,22 @@ where
     let sm = trial.sm - model.bulk * dev;
     if sm >= 0.0 {
         // closing every void would put the point in tension: not a closed-void step
-        return Return::Failed { em: f64::NAN };
+        return Ok(Return::Failed { em: f64::NAN });
     }
     let wv = sm * dev;
     // deviator elastic: Δ (σ_y,n + H Δ) = W_v
     let disc = sy_n * sy_n + 4.0 * h * wv;
     if disc < 0.0 {
-        // a softening matrix cannot absorb the compaction work: it has softened away
-        return Return::Failed { em: trial.em };
+        // A softening matrix cannot absorb this step's compaction work: the implicit step has
+        // no root, as in `picard`'s `NoneBelowSofteningBound`. Not a failure of the point:
+        // smaller pieces close the voids at a lower |σ_m| and do less work. Cut finely enough,
+        // the path either integrates (f = 0) or softens to the floor, where the point fails by
+        // the test below (a 20,000-case property run found a step that failed the point here
+        // while 2 pieces integrate it).
+        return Err(MaterialError::NoSolution {
+            solver: "gtn return map (closed voids)",
+            reason: "the softening matrix cannot absorb the compaction work of this increment",
+        });
     }
     let mut d = 2.0 * wv / (sy_n + disc.sqrt());
     let (mut deq, mut sens) = (0.0, [[0.0, 0.0], [0.0, 0.0]]);
@@ -1385,10 +1401,10 @@ where
     let em = trial.em + d;
     let sy = model.hardening.flow_stress(p.yield_stress, em);
     if !(sy >= MIN_FLOW_STRESS_FRACTION * p.yield_stress && deq >= 0.0 && d.is_finite()) {
-        return Return::Failed { em };
+        return Ok(Return::Failed { em });
     }
     let (fs, kappa) = model.coalescence.effective(0.0);
-    Return::Plastic(Plastic {
+    Ok(Return::Plastic(Plastic {
         dev,
         deq,
         em,
@@ -1400,7 +1416,7 @@ where
         kappa,
         nucleating: false,
         sensitivity: want.then_some(sens),
-    })
+    }))
 }
 
 /// Fixed-point start for the full system: alternate the reduced 2×2 return at frozen
@@ -1435,7 +1451,10 @@ where
         let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
             return None;
         };
-        let next = (trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy)).min(em_max);
+        // not clamped to the softening bound: a clamped G(ε_M,max) = ε_M,max would be a false
+        // root of g there (a 20,000-case property run found a step that Newton then could not
+        // solve, `NotConverged` instead of `NoSolution`)
+        let next = trial.em + (pr.sm * pr.dev + pr.q * pr.deq) / ((1.0 - pr.f) * sy);
         Some((next, Vector3::new(pr.dev, pr.deq, em)))
     };
     // secant iteration on g(ε_M) = G(ε_M) − ε_M (the plain fixed point can contract slowly
