@@ -991,3 +991,62 @@ fn softening_compaction_large_step_is_cut_not_failed() {
         failed.matrix_plastic_strain
     );
 }
+
+/// Goal: a softening step whose R3 has two roots returns the smaller one, the root the step
+/// reaches continuously from ε_M,n, and its consistent tangent is that root's. Found by a
+/// 100,000-case random run of `tests/gtn_properties.rs` (seed 303): H = −0.5 GPa, nucleation,
+/// backward Euler, then one shear-compression increment of |Δε| ≈ 0.1. Newton converged to
+/// ε_M = 0.325, on the falling side of (ε_M − ε_M,n) σ_y(ε_M), while its perturbed neighbours
+/// took the root at 0.224, so the tangent was 87 % off their differences.
+///
+/// References: the top of that parabola, Δε_M = σ_y,n/(2|H|), which bounds the smaller root,
+/// and central differences of the return map (relative error ≤ 1e-6).
+#[test]
+fn softening_step_takes_the_smaller_root() {
+    let mut p = property_set(10f64.powf(-5.557389031671406), false, true);
+    p.hardening_modulus = -5e8;
+    p.porosity_update = PorosityUpdate::BackwardEuler;
+    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
+    let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
+    let preload = c([
+        0.019802879799519044,
+        0.005826276648178541,
+        -0.016842105612498503,
+        -0.013648315755363403,
+        0.018950235908966103,
+        -0.008543023960251415,
+    ]);
+    let step = c([
+        -0.03791904271893103,
+        -0.031199272626760362,
+        0.035821907562672894,
+        -0.05745541507443067,
+        0.039923895677199124,
+        -0.00499785815048131,
+    ]);
+    let s = b
+        .update(&b.initial_state(), &preload, Tangents::NONE)
+        .unwrap()
+        .state;
+    let mut d = Mandel4::zeros();
+    let u = b.update(&s, &step, Tangents::consistent(&mut d)).unwrap();
+    check_state(b.parameters(), &u.state, "softening step");
+    let sy_n = 2.07e8 - 5e8 * s.matrix_plastic_strain;
+    let top = s.matrix_plastic_strain + sy_n / (2.0 * 5e8);
+    let em = u.state.matrix_plastic_strain;
+    assert!(
+        em > s.matrix_plastic_strain && em < top,
+        "ε_M {em} beyond the top {top}"
+    );
+    let h = 1e-7 * step.norm() / 1e-2;
+    let mut fd = Mandel4::zeros();
+    for j in 0..6 {
+        let mut e = Mandel::zeros();
+        e[j] = h;
+        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
+        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
+        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
+    }
+    let err = (fd - d).amax() / d.amax();
+    assert!(err <= 1e-6, "relative error {err:e}");
+}

@@ -52,15 +52,18 @@ fn increment() -> impl Strategy<Value = Mandel> {
     })
 }
 
-/// The state after `de` cut into 2, 4, … 64 equal pieces (the drivers' remedy for a step
-/// whose implicit equations have no root), each piece with σ:Δε_p ≥ 0.
+/// The state after `de` cut into 2, 4, … 1024 equal pieces (the drivers' remedy for a step
+/// whose implicit equations have no root: the MPM cuts down to 2⁻¹⁰ of an increment, the point
+/// driver halves up to 12 times), each piece with σ:Δε_p ≥ 0. A softening matrix near its
+/// floor needs the deep cuts: one 0.1-strain compression at σ_y ≈ 0.12 σ_0 softens away only in
+/// 256 pieces, and every coarser cut has a piece without a root.
 fn cut_until_solved<B: Behaviour>(
     b: &B,
     s: &B::State,
     de: &Mandel,
     scale: f64,
 ) -> Option<B::State> {
-    (1..=6).find_map(|depth| {
+    (1..=10).find_map(|depth| {
         let pieces = 1 << depth;
         let piece = de / f64::from(pieces);
         let mut current = s.clone();
@@ -103,10 +106,10 @@ impl BehaviourVisitor for Check {
             let u = match b.update(&s, de, t.slots(TangentRequest::BOTH)) {
                 Ok(u) => u,
                 // A step whose implicit equations have no root must integrate once cut, as the
-                // drivers do (2, 4, … 64 pieces); its pieces are then checked like any step.
+                // drivers do (2, 4, … 1024 pieces); its pieces are then checked like any step.
                 Err(MaterialError::NoSolution { .. }) => {
                     s = cut_until_solved(&b, &s, de, scale)
-                        .ok_or_else(|| format!("no solution even in 64 pieces of {de:?}"))?;
+                        .ok_or_else(|| format!("no solution even in 1024 pieces of {de:?}"))?;
                     continue;
                 }
                 Err(e) => return Err(format!("update failed: {e}")),

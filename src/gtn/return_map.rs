@@ -1101,6 +1101,32 @@ where
             }
         }
     }
+    // With a softening matrix R3, (1 − f)(ε_M − ε_M,n) σ_y(ε_M) = W, has two roots, and the
+    // solution is the smaller one, which the step reaches continuously from ε_M,n. Newton may
+    // converge to the larger, on the falling side of the parabola, σ_y,n + 2H Δε_M < 0 (a
+    // 100,000-case property run found one: ε_M = 0.325 instead of 0.224, with a tangent 87 %
+    // off the differences of its neighbours). `picard` then brackets the smaller root.
+    let past_top = |o: &Result<(Vector3<f64>, Eval), _>| {
+        h < 0.0 && matches!(o, Ok((y, _)) if sy_n + 2.0 * h * (y[2] - trial.em) < 0.0)
+    };
+    if past_top(&outcome) {
+        match picard(model, trial, nucleating, em_max) {
+            MatrixStrainRoot::Found(y1) => {
+                let smaller = newton(y1);
+                if smaller.is_ok() && !past_top(&smaller) {
+                    outcome = smaller;
+                }
+            }
+            MatrixStrainRoot::NoneBelowSofteningBound => {
+                return Err(MaterialError::NoSolution {
+                    solver: "gtn return map (3x3)",
+                    reason: "the softening matrix cannot absorb the plastic work of this \
+                             increment (R3 has no root below the top of its parabola)",
+                });
+            }
+            MatrixStrainRoot::Failed => {}
+        }
+    }
     if outcome.is_err() {
         // Fallback: secant iteration on ε_M around the robust reduced solve, then Newton.
         match picard(model, trial, nucleating, em_max) {
