@@ -386,6 +386,24 @@ fn mpm_nucleation_state() -> GtnState {
     }
 }
 
+/// Central differences of the return map's stress in each strain component, at (s, de), step h.
+fn central_differences<B: Behaviour<State = GtnState>>(
+    b: &B,
+    s: &GtnState,
+    de: &Mandel,
+    h: f64,
+) -> Mandel4 {
+    let mut m = Mandel4::zeros();
+    for j in 0..6 {
+        let mut e = Mandel::zeros();
+        e[j] = h;
+        let up = b.update(s, &(de + e), Tangents::NONE).unwrap().state.stress;
+        let dn = b.update(s, &(de - e), Tangents::NONE).unwrap().state.stress;
+        m.set_column(j, &((up - dn) / (2.0 * h)));
+    }
+    m
+}
+
 /// Checks one update of `b` from `s` by `de`: success, invariants, dissipation ≥ 0, and the
 /// consistent tangent against central differences where FD at h and 2h agree (smooth).
 /// Returns the FD relative error (NaN when the response is not smooth there).
@@ -404,17 +422,7 @@ where
         u.plastic_dissipation
     );
     let d = t_u.consistent.unwrap();
-    let fd = |h: f64| {
-        let mut m = voidlab::tensor::Mandel4::zeros();
-        for j in 0..6 {
-            let mut e = Mandel::zeros();
-            e[j] = h;
-            let sp = b.update(s, &(de + e), Tangents::NONE).unwrap().state.stress;
-            let sm = b.update(s, &(de - e), Tangents::NONE).unwrap().state.stress;
-            m.set_column(j, &((sp - sm) / (2.0 * h)));
-        }
-        m
-    };
+    let fd = |h: f64| central_differences(b, s, de, h);
     let h = 1e-7 * de.norm().max(1e-4);
     let (fd1, fd2) = (fd(h), fd(2.0 * h));
     let scale = d.amax();
@@ -743,14 +751,7 @@ fn near_failure_tangent_matches_differences() {
     let mut d = Mandel4::zeros();
     b.update(&s, &step, Tangents::consistent(&mut d)).unwrap();
     let h = 1e-7;
-    let mut fd = Mandel4::zeros();
-    for j in 0..6 {
-        let mut e = Mandel::zeros();
-        e[j] = h;
-        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
-        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
-        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
-    }
+    let fd = central_differences(&b, &s, &step, h);
     let err = (fd - d).amax() / d.amax();
     assert!(err <= 1e-6, "relative error {err:e}");
 }
@@ -899,14 +900,7 @@ fn void_closure_jump_is_rounding_amplified() {
     assert!(jump <= 1e-8 * 2.07e8, "jump {jump:e} Pa");
     // differences whose footprint J/(2h) of the jump is below 1e-6 agree with the tangent
     let h = 4.0 * 5.8e-7;
-    let mut fd = Mandel4::zeros();
-    for j in 0..6 {
-        let mut e = Mandel::zeros();
-        e[j] = h;
-        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
-        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
-        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
-    }
+    let fd = central_differences(&b, &s, &step, h);
     let err = (fd - d).amax() / d.amax();
     assert!(err <= 1e-6, "relative error {err:e}");
 }
@@ -1039,14 +1033,7 @@ fn softening_step_takes_the_smaller_root() {
         "ε_M {em} beyond the top {top}"
     );
     let h = 1e-7 * step.norm() / 1e-2;
-    let mut fd = Mandel4::zeros();
-    for j in 0..6 {
-        let mut e = Mandel::zeros();
-        e[j] = h;
-        let up = b.update(&s, &(step + e), Tangents::NONE).unwrap().state;
-        let dn = b.update(&s, &(step - e), Tangents::NONE).unwrap().state;
-        fd.set_column(j, &((up.stress - dn.stress) / (2.0 * h)));
-    }
+    let fd = central_differences(&b, &s, &step, h);
     let err = (fd - d).amax() / d.amax();
     assert!(err <= 1e-6, "relative error {err:e}");
 }
