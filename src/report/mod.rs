@@ -267,17 +267,18 @@ mod tests {
         d
     }
 
+    /// Number of entries in a scratch folder (results plus any temporary files left).
+    fn entries(d: &Path) -> usize {
+        fs::read_dir(d).unwrap().count()
+    }
+
     #[test]
     fn atomic_write_works() {
         let d = scratch("atomic");
         let p = d.join("a.txt");
         atomic_write(&p, b"hello").unwrap();
         assert_eq!(fs::read(&p).unwrap(), b"hello");
-        assert_eq!(
-            fs::read_dir(&d).unwrap().count(),
-            1,
-            "no temporary file left behind"
-        );
+        assert_eq!(entries(&d), 1, "no temporary file left behind");
         let _ = fs::remove_dir_all(&d);
     }
 
@@ -292,11 +293,7 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("boom"));
         assert!(!p.exists());
-        assert_eq!(
-            fs::read_dir(&d).unwrap().count(),
-            0,
-            "the partial file is removed"
-        );
+        assert_eq!(entries(&d), 0, "the partial file is removed");
         let _ = fs::remove_dir_all(&d);
     }
 
@@ -313,11 +310,7 @@ mod tests {
         f.write(b"1,2\n").unwrap();
         f.commit().unwrap();
         assert_eq!(fs::read(&p).unwrap(), b"a,b\n1,2\n");
-        assert_eq!(
-            fs::read_dir(&d).unwrap().count(),
-            1,
-            "no temporary file left"
-        );
+        assert_eq!(entries(&d), 1, "no temporary file left");
         let _ = fs::remove_dir_all(&d);
     }
 
@@ -329,10 +322,10 @@ mod tests {
         {
             let mut f = StagedFile::create(&p).unwrap();
             f.write(b"partial").unwrap();
-            assert_eq!(fs::read_dir(&d).unwrap().count(), 1);
+            assert_eq!(entries(&d), 1);
         }
         assert!(!p.exists());
-        assert_eq!(fs::read_dir(&d).unwrap().count(), 0);
+        assert_eq!(entries(&d), 0);
         // a destination whose folder cannot exist is an error naming it
         let blocked = d.join("file");
         fs::write(&blocked, b"").unwrap();
