@@ -18,8 +18,11 @@ const SMALL: f64 = 1.0 / 16.0;
 /// rounding error is below 0.1 ulp of x, so the result is the final sum's rounding.
 #[inline]
 pub fn exp_m1(x: f64) -> f64 {
-    // NaN and ±0 take the std path (the polynomial's sum would turn −0 into +0)
-    if x == 0.0 || x.is_nan() || x.abs() > SMALL {
+    // expm1(±0) = ±0 exactly (the polynomial's sum would turn −0 into +0); NaN takes std
+    if x == 0.0 {
+        return x;
+    }
+    if x.is_nan() || x.abs() > SMALL {
         return x.exp_m1();
     }
     const C: [f64; 9] = [

@@ -32,7 +32,7 @@ use super::porosity::{
     ultimate_porosity, ChuNeedleman, CoalescenceLaw, NoCoalescence, NoNucleation, NucleationLaw,
     TvergaardNeedleman, FAILURE_FRACTION,
 };
-use super::return_map::{self, Return, Trial};
+use super::return_map::{self, ExpPair, Return, Trial};
 use super::tangent;
 use super::yield_function::YieldTerms;
 use crate::elasticity::IsotropicElasticity;
@@ -57,10 +57,21 @@ const COSH_TAIL: f64 = 0.043_081;
 /// the bounds and for |x| > 1. Beyond |x| = 700 the cosh term alone exceeds 1e300·f*, so the
 /// trial is outside unless f* = 0 (von Mises), which is tested without the cosh term.
 /// `u2` is (q/σ_y)², so the elastic path needs no square root either.
+///
+/// Where cosh x is evaluated, as (e^x + e^{−x})/2, the pair e^{±x} is returned too: the
+/// return map starts from it (see [`ExpPair`]).
 #[inline]
-fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, u2: f64, sy: f64, fs: f64) -> bool {
+fn trial_is_elastic(
+    q1: f64,
+    q2: f64,
+    q3: f64,
+    sm: f64,
+    u2: f64,
+    sy: f64,
+    fs: f64,
+) -> (bool, Option<ExpPair>) {
     if fs <= 0.0 {
-        return u2 <= 1.0;
+        return (u2 <= 1.0, None);
     }
     let x = 1.5 * q2 * sm / sy;
     let c = 2.0 * q1 * fs;
@@ -70,16 +81,23 @@ fn trial_is_elastic(q1: f64, q2: f64, q3: f64, sm: f64, u2: f64, sy: f64, fs: f6
         let lower = 1.0 + x2 * (0.5 + x2 / 24.0);
         let upper = 1.0 + x2 * (0.5 + COSH_TAIL * x2);
         if c * upper <= r {
-            return true;
+            return (true, None);
         }
         if c * lower > r {
-            return false;
+            return (false, None);
         }
     }
     if x.abs() > 700.0 {
-        return YieldTerms::new(q1, q2, q3, sm, u2.sqrt() * sy, sy, fs).phi_ratio <= 0.0;
+        let t = YieldTerms::new(q1, q2, q3, sm, u2.sqrt() * sy, sy, fs);
+        return (t.phi_ratio <= 0.0, None);
     }
-    c * x.cosh() <= r
+    let exp_x = x.exp();
+    let pair = ExpPair {
+        x,
+        exp_x,
+        exp_minus_x: 1.0 / exp_x,
+    };
+    (c * 0.5 * (pair.exp_x + pair.exp_minus_x) <= r, Some(pair))
 }
 
 /// State of a GTN material point.
@@ -380,7 +398,7 @@ where
             return Ok(self.fail(state, de, em_n));
         }
         let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
-        if trial_is_elastic(
+        let (elastic, exp_pair) = trial_is_elastic(
             p.q1,
             p.q2,
             p.q3,
@@ -388,7 +406,8 @@ where
             q_tr_squared / (sy_n * sy_n),
             sy_n,
             fs_n,
-        ) {
+        );
+        if elastic {
             tangents.fill(&self.stiffness);
             return Ok(Update::elastic(GtnState {
                 stress: stress_tr,
@@ -406,6 +425,7 @@ where
             q: q_tr,
             em: em_n,
             f: f_n,
+            exp_pair,
         };
         let pl = match return_map::solve(self, &trial, tangents.consistent.is_some())? {
             Return::Plastic(pl) => pl,
@@ -504,14 +524,18 @@ mod tests {
             if phi.abs() < 1e-13 {
                 continue;
             }
-            let elastic = trial_is_elastic(q1, q2, q3, sm, u2, sy, fs);
+            let (elastic, pair) = trial_is_elastic(q1, q2, q3, sm, u2, sy, fs);
+            if let Some(pair) = pair {
+                assert_eq!(pair.x, 1.5 * q2 * sm / sy);
+                assert!((pair.exp_x * pair.exp_minus_x - 1.0).abs() <= 4.0 * f64::EPSILON);
+            }
             assert_eq!(elastic, phi <= 0.0, "x {x} fs {fs} u2 {u2} phi {phi:e}");
             decided[usize::from(elastic)] += 1;
         }
         assert!(decided[0] > 10_000 && decided[1] > 10_000, "{decided:?}");
         // von Mises (f* = 0) and far outside (|x| > 700)
-        assert!(trial_is_elastic(q1, q2, q3, 0.0, 0.99, sy, 0.0));
-        assert!(!trial_is_elastic(q1, q2, q3, 0.0, 1.01, sy, 0.0));
-        assert!(!trial_is_elastic(q1, q2, q3, 1e11, 0.0, sy, 0.01));
+        assert!(trial_is_elastic(q1, q2, q3, 0.0, 0.99, sy, 0.0).0);
+        assert!(!trial_is_elastic(q1, q2, q3, 0.0, 1.01, sy, 0.0).0);
+        assert!(!trial_is_elastic(q1, q2, q3, 1e11, 0.0, sy, 0.01).0);
     }
 }
