@@ -507,13 +507,7 @@ mod tests {
     #[test]
     fn trial_is_elastic_works() {
         let (q1, q2, q3, sy) = (1.5, 1.0, 2.25, 2.07e8);
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::gtn::test_support::uniform(0x2545_f491_4f6c_dd1d);
         let mut decided = [0usize; 2];
         for _ in 0..200_000 {
             let x = 4.0 * next() - 2.0;

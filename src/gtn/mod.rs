@@ -27,6 +27,8 @@ pub mod parameters;
 pub mod porosity;
 mod return_map;
 mod tangent;
+#[cfg(test)]
+pub(crate) mod test_support;
 mod yield_function;
 
 pub use behaviour::{FromParameters, Gtn, GtnState};

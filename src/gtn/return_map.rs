@@ -5,7 +5,9 @@
 //! * **reduced** (no hardening, no nucleation — the seed case and the MPM hot loop): f is an
 //!   explicit function of Δε_v (exponential `f = 1 − (1−f_n) e^{−Δε_v}` or backward Euler
 //!   `f = (f_n + Δε_v)/(1 + Δε_v)`) and σ_y is constant, so the system is 2×2 in
-//!   (Δε_v, Δε_q); ε_M follows from R3 afterwards;
+//!   (Δε_v, Δε_q); ε_M follows from R3 afterwards. In tension (0 ≤ x_tr ≤ 30) R2 is first
+//!   solved for q exactly, which leaves one scalar equation in Δε_v on the yield surface,
+//!   solved by Halley's method (`Reduced::normal_root`); the 2×2 Newton is its fallback;
 //! * **full** (hardening and/or nucleation): R4 makes f explicit in (Δε_v, ε_M), so the
 //!   system is 3×3 in (Δε_v, Δε_q, ε_M) (theory A.5's 4×4 with f eliminated).
 //!
@@ -1933,19 +1935,13 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::elasticity::IsotropicElasticity;
+    use crate::gtn::test_support::{seed_steel, uniform};
     use crate::gtn::{
         Coalescence, GtnParameters, NoCoalescence, NoHardening, NoNucleation, TvergaardNeedleman,
     };
 
     fn params(backward_euler: bool) -> GtnParameters {
-        let mut p = GtnParameters::gurson(
-            IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-            2.07e8,
-            0.01,
-        );
-        p.q1 = 1.5;
-        p.q3 = 2.25;
+        let mut p = seed_steel();
         if backward_euler {
             p.porosity_update = PorosityUpdate::BackwardEuler;
         }
@@ -1970,13 +1966,7 @@ mod tests {
     fn check_against_full<C: CoalescenceLaw>(model: &Gtn<NoHardening, C, NoNucleation>) -> usize {
         let p = &model.params;
         let sy = p.yield_stress;
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x2545_f491_4f6c_dd1d);
         let mut compared = 0;
         for _ in 0..2000 {
             let x = 4.0 * next();
