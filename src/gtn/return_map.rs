@@ -45,7 +45,7 @@ const TOLERANCE: f64 = 1e-13;
 const STALL_TOLERANCE: f64 = 1e-9;
 /// Relative residual below which the Newton iteration is in its quadratic regime.
 const QUADRATIC_REGIME: f64 = 1e-7;
-/// Iteration limit of the scalar start [`Reduced::normal_root`] (it needs 3–5).
+/// Iteration limit of [`Reduced::normal_root`] (Halley needs 2 or 3 from Δε_v = 0).
 const NORMAL_ROOT_ITERATIONS: usize = 8;
 /// Largest relative step of [`Reduced::normal_root`] taken as its last one.
 const NORMAL_ROOT_STEP: f64 = 1e-4;
@@ -569,8 +569,8 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
     /// ```
     ///
     /// e^{±x} are stepped from the pair at x_tr, `anchor`:
-    /// e^{±x} = e^{±x_tr}(1 + expm1(∓(x − x_tr))), with x − x_tr = −K ∂x/∂σ_m,tr Δε_v small in a
-    /// step, so that no `exp` and no division is evaluated. `None` where q(Δε_v) is not safely
+    /// e^{±x} = e^{±x_tr}(1 + expm1(±(x − x_tr))), with x − x_tr = −K ∂x/∂σ_m,tr Δε_v small in a
+    /// step, so that no `exp` is evaluated. `None` where q(Δε_v) is not safely
     /// defined: D ≤ ¼ (near the hydrostatic apex), q > q_tr, or f* beyond its cap.
     #[inline(always)]
     fn surface(&self, dev: f64, anchor: ExpPair) -> Option<Surface> {
@@ -649,12 +649,14 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
         })
     }
 
-    /// Newton's start on the yield surface: the root Δε_v of h (see [`Self::normal_eval`]) by
-    /// scalar Newton from the trial state, and its Δε_q.
+    /// The root Δε_v of h on the yield surface (see [`Self::normal_eval`]), by Halley's method
+    /// from the trial state (Newton's step where Halley's correction exceeds a factor of 2),
+    /// with its point on the surface.
     ///
-    /// It lands on R2 = 0, so the 2×2 system is solved there to rounding. `None` (take
-    /// [`Self::radial_start`]) in compaction, at q_tr = 0, for x_tr > 30, where
-    /// [`Self::normal_eval`] refuses an iterate, or when an iterate leaves the bounds on Δε_v.
+    /// It lands on R2 = 0, so it is the 2×2 system's root to rounding. `None` (the 2×2 Newton
+    /// from [`Self::radial_start`] decides) in compaction, at q_tr = 0, for x_tr > 30, where
+    /// [`Self::surface`] or [`Self::normal_eval`] refuses an iterate, or when an iterate
+    /// leaves the bounds on Δε_v.
     #[inline]
     fn normal_root(&self) -> Option<NormalRoot> {
         let x_tr = 1.5 * self.q[1] * self.trial.sm / self.sy;
