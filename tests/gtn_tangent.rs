@@ -10,14 +10,11 @@ use voidlab::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab::tensor::{self, Mandel, Mandel4};
 
 fn steel() -> GtnParameters {
-    let mut p = GtnParameters::gurson(
+    GtnParameters::tvergaard(
         IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
         2.07e8,
         0.01,
-    );
-    p.q1 = 1.5;
-    p.q3 = 2.25;
-    p
+    )
 }
 
 fn eps(c: [f64; 6]) -> Mandel {

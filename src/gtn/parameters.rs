@@ -83,6 +83,20 @@ pub struct GtnParameters {
 }
 
 impl GtnParameters {
+    /// Tvergaard's calibration of the Gurson model (Tvergaard 1981, theory A.2), otherwise as
+    /// [`Self::gurson`]:
+    ///
+    /// ```text
+    /// q1 = 1.5,   q2 = 1,   q3 = q1² = 2.25
+    /// ```
+    pub fn tvergaard(elasticity: IsotropicElasticity, yield_stress: f64, porosity: f64) -> Self {
+        Self {
+            q1: 1.5,
+            q3: 2.25,
+            ..Self::gurson(elasticity, yield_stress, porosity)
+        }
+    }
+
     /// Gurson's model (q1 = q2 = q3 = 1) without hardening, coalescence or nucleation.
     pub fn gurson(elasticity: IsotropicElasticity, yield_stress: f64, porosity: f64) -> Self {
         Self {
@@ -183,6 +197,10 @@ mod tests {
     #[test]
     fn validate_works() {
         assert!(steel().validate().is_ok());
+        let t = GtnParameters::tvergaard(steel().elasticity, 2.07e8, 0.01);
+        assert_eq!((t.q1, t.q2, t.q3), (1.5, 1.0, t.q1 * t.q1));
+        assert_eq!((t.porosity, t.yield_stress), (0.01, 2.07e8));
+        assert!(t.validate().is_ok());
         let mut p = steel();
         p.q1 = 1.5;
         p.q3 = 2.25;

@@ -6,14 +6,11 @@ use crate::elasticity::IsotropicElasticity;
 /// The seed's steel (E = 207 GPa, ν = 0.3, σ_0 = 207 MPa, f_0 = 0.01) with Tvergaard's
 /// q1 = 1.5, q3 = q1² = 2.25.
 pub(crate) fn seed_steel() -> GtnParameters {
-    let mut p = GtnParameters::gurson(
+    GtnParameters::tvergaard(
         IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
         2.07e8,
         0.01,
-    );
-    p.q1 = 1.5;
-    p.q3 = 2.25;
-    p
+    )
 }
 
 /// A reproducible stream of uniform numbers in [0, 1) (xorshift64, 53-bit mantissa).
