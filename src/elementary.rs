@@ -11,6 +11,7 @@ const SMALL: f64 = 1.0 / 16.0;
 /// eˣ − 1, accurate to about one ulp for every x, fast for |x| ≤ 1/16.
 ///
 /// ```text
+/// x = ±0:      ±0
 /// |x| ≤ 1/16:  eˣ − 1 = x + x² Σ_{k=0}^{8} x^k/(k + 2)!    (truncation ≤ |x|¹⁰/11! < 3e-20 |x|)
 /// otherwise:   f64::exp_m1
 /// ```
