@@ -554,7 +554,13 @@ fn property_set(f0: f64, coalescence: bool, nucleation: bool) -> GtnParameters {
 ///
 /// This function is that case's material; the tests below use it.
 fn softening_nucleation_params() -> GtnParameters {
-    let mut p = property_set(10f64.powf(-1.5489252301467114), false, true);
+    softening_nucleation(10f64.powf(-1.5489252301467114))
+}
+
+/// The property run's softening matrix (H = −0.5 GPa) with Chu–Needleman nucleation, at
+/// initial porosity `f0`: the material of every softening case found by the random runs.
+fn softening_nucleation(f0: f64) -> GtnParameters {
+    let mut p = property_set(f0, false, true);
     p.hardening_modulus = -5e8;
     p
 }
@@ -916,8 +922,7 @@ fn void_closure_jump_is_rounding_amplified() {
 /// ε_M,max = (10⁻³ − 1) σ_0/H, which a 5× larger increment reaches when cut.
 #[test]
 fn softening_compaction_large_step_is_cut_not_failed() {
-    let mut p = property_set(10f64.powf(-4.468606988753885), false, true);
-    p.hardening_modulus = -5e8;
+    let mut p = softening_nucleation(10f64.powf(-4.468606988753885));
     p.porosity_update = PorosityUpdate::BackwardEuler;
     let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
     // the property run's vectors are Mandel components
@@ -994,8 +999,7 @@ fn softening_compaction_large_step_is_cut_not_failed() {
 /// and central differences of the return map (relative error ≤ 1e-6).
 #[test]
 fn softening_step_takes_the_smaller_root() {
-    let mut p = property_set(10f64.powf(-5.557389031671406), false, true);
-    p.hardening_modulus = -5e8;
+    let mut p = softening_nucleation(10f64.powf(-5.557389031671406));
     p.porosity_update = PorosityUpdate::BackwardEuler;
     let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
     let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
