@@ -24,6 +24,10 @@
 //!   the total stays within 5 % there but its change grows (1.8, 2.2, 4.7 %), so its
 //!   asymptotic convergence is not claimed. D_dec alone is not asserted to converge: it does
 //!   not (5.4 % between the finest two of six levels, 30 % at the 8th).
+//! - Its control, the same scene without decohesion (`cases/mpm/flyer_plate_nucleation.toml`):
+//!   the plastic dissipation falls at every refinement and the damage band's share shrinks
+//!   with h (the seed's mesh dependence, E.4), while the cure's total changes at least 5× less
+//!   between the finest two levels.
 //!
 //! Also: energy balance, no NaN.
 
@@ -255,19 +259,31 @@ fn onset_screen_matches_check() {
     assert!(crossed, "the path must reach det A(e1) = 0");
 }
 
+/// A bundled MPM case run on the seed's five levels (1 mm to 62.5 µm; the cases' sixth level
+/// and the check runs are too slow for a test and are reported in docs/notes/mpm4.md).
+fn run_bundled_on_seed_levels(name: &str) -> (voidlab::app::mpm::PreparedMpm, StudyResult) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases/mpm")
+        .join(name);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut m = voidlab::app::mpm::prepare(&file, &text).unwrap();
+    m.case.scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let r = voidlab::app::mpm::simulate(&m, &m.case.scene).unwrap();
+    (m, r)
+}
+
+/// Relative change between the two finest levels, |a_n − a_{n−1}|/|a_n|.
+fn finest_change(a: &[f64]) -> f64 {
+    let n = a.len();
+    (a[n - 1] - a[n - 2]).abs() / a[n - 1].abs()
+}
+
 #[test]
 fn gtn_nucleation_decohesion_cure_converges() {
-    // The bundled case on the seed's five levels (1 mm to 62.5 µm; its sixth level and the
-    // 15.6 µm check run are too slow for a test and are reported in docs/notes/mpm4.md).
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases/mpm/flyer_plate_decohesion.toml");
-    let text = std::fs::read_to_string(&file).unwrap();
-    let m = voidlab::app::mpm::prepare(&file, &text).unwrap();
-    let mut scene = m.case.scene.clone();
-    scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let (m, r) = run_bundled_on_seed_levels("flyer_plate_decohesion.toml");
+    let scene = &m.case.scene;
     let v = scene.impact_velocity.expect("one impact velocity");
     let g = m.case.decohesion.as_ref().unwrap().opening_energy;
-    let r = voidlab::app::mpm::simulate(&m, &scene).unwrap();
     assert!(r.effects.contains(&"nucleation"), "{:?}", r.effects);
     assert!(r.effects.contains(&"decohesion"), "{:?}", r.effects);
     let (mut total, mut u_final) = (Vec::new(), Vec::new());
@@ -325,8 +341,44 @@ fn gtn_nucleation_decohesion_cure_converges() {
         total.push(d);
         u_final.push(l.signal.final_velocity);
     }
-    let n = r.levels.len();
-    let rel = |a: &[f64]| (a[n - 1] - a[n - 2]).abs() / a[n - 1];
-    assert!(rel(&total) < 0.05, "D_pl + D_dec {total:?}");
-    assert!(rel(&u_final) < 0.05, "final u_fs {u_final:?}");
+    assert!(finest_change(&total) < 0.05, "D_pl + D_dec {total:?}");
+    assert!(finest_change(&u_final) < 0.05, "final u_fs {u_final:?}");
+
+    // The control: the same scene and material without decohesion
+    // (cases/mpm/flyer_plate_nucleation.toml). Its dissipation is the seed's mesh-dependent
+    // one: D_pl falls at every refinement (measured 706, 645, 591, 539, 476 kJ/m², finest
+    // change 13 %), and the damage band's share falls faster (633 … 166 kJ/m², ratio
+    // 0.67–0.74 per halving). The cure's total changes at least 5× less (measured 0.7 %).
+    let (mc, control) = run_bundled_on_seed_levels("flyer_plate_nucleation.toml");
+    assert_eq!(mc.case.scene.impact_velocity, Some(v));
+    assert!(mc.case.decohesion.is_none());
+    assert!(
+        control.effects.contains(&"nucleation"),
+        "{:?}",
+        control.effects
+    );
+    assert!(
+        !control.effects.contains(&"decohesion"),
+        "{:?}",
+        control.effects
+    );
+    let plastic: Vec<f64> = control.levels.iter().map(|l| l.ledger.plastic).collect();
+    let band: Vec<f64> = control
+        .levels
+        .iter()
+        .map(|l| l.localized_plastic_dissipation)
+        .collect();
+    println!("control: D_pl {plastic:.0?} J/m², D_band {band:.0?} J/m²");
+    for (k, l) in control.levels.iter().enumerate() {
+        assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
+        if k > 0 {
+            assert!(plastic[k] < 0.95 * plastic[k - 1], "D_pl {plastic:?}");
+            assert!(band[k] < 0.8 * band[k - 1], "D_band {band:?}");
+        }
+    }
+    assert!(finest_change(&plastic) > 0.05, "D_pl {plastic:?}");
+    assert!(
+        finest_change(&total) < 0.2 * finest_change(&plastic),
+        "cure {total:?} against control {plastic:?}"
+    );
 }

@@ -7,7 +7,10 @@
 //!   matrix_plastic_strain,failed,decohesion_dissipation,plastic_dissipation` per particle
 //!   (the last two in J/m²: the particle's shares of D_dec and D_pl; D_dec > 0 marks a started
 //!   crack);
-//! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm).
+//! - `porosity_profile.png/.svg` and `stress_profile.png/.svg`: final profiles along x (mm);
+//! - `dissipation_per_area.png/.svg`: D_pl, D_band, D_dec and D_pl + D_dec (kJ/m²) against
+//!   the cell size (mm, logarithmic), or against the impact velocity in a sweep: how the
+//!   dissipation shrinks with h without decohesion, and whether it settles with it.
 //!
 //! The `levels` array for `summary.json` is returned, not written: the caller adds it to the
 //! common summary fields.
@@ -185,7 +188,77 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
         "σ11 (MPa)",
         &|l, i| l.profile.stress[i] * 1e-6,
     )?;
+    write_line_plot(&dir.join("dissipation_per_area"), &dissipation_plot(result))?;
     Ok(levels_json(result))
+}
+
+/// The dissipation per area of every level, in kJ/m²: against the cell size in mm
+/// (logarithmic) for a mesh study, against the impact velocity for a sweep (one set of
+/// series per cell size).
+///
+/// ```text
+/// D_pl, D_band (particles with f > 2 f_0), D_dec (if any level decoheres), D_pl + D_dec
+/// ```
+pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
+    let sweep = is_sweep(result);
+    let terms: [(&str, fn(&LevelResult) -> f64); 4] = [
+        ("D_pl + D_dec", |l| l.ledger.plastic + l.ledger.decohesion),
+        ("D_pl", |l| l.ledger.plastic),
+        ("D_band", |l| l.localized_plastic_dissipation),
+        ("D_dec", |l| l.ledger.decohesion),
+    ];
+    let decoheres = result.levels.iter().any(|l| l.ledger.decohesion > 0.0);
+    let mut groups: Vec<f64> = Vec::new();
+    for l in &result.levels {
+        if sweep && !groups.contains(&l.cell_size) {
+            groups.push(l.cell_size);
+        }
+    }
+    if !sweep && !result.levels.is_empty() {
+        groups.push(f64::NAN);
+    }
+    let mut series = Vec::new();
+    for g in groups {
+        let members: Vec<&LevelResult> = result
+            .levels
+            .iter()
+            .filter(|l| !sweep || l.cell_size == g)
+            .collect();
+        for (name, value) in terms {
+            if !decoheres && name != "D_pl" && name != "D_band" {
+                continue;
+            }
+            let label = if sweep {
+                format!("{name}, h = {} mm", g * 1e3)
+            } else {
+                name.to_string()
+            };
+            let points = members
+                .iter()
+                .map(|l| {
+                    let x = if sweep {
+                        l.impact_velocity
+                    } else {
+                        l.cell_size * 1e3
+                    };
+                    (x, value(l) * 1e-3)
+                })
+                .collect();
+            series.push(Series::line_points(label, points));
+        }
+    }
+    LinePlot {
+        title: "Dissipated energy per area".into(),
+        x_label: if sweep {
+            "impact velocity (m/s)".into()
+        } else {
+            "cell size h (mm)".into()
+        },
+        y_label: "dissipation per area (kJ/m²)".into(),
+        series,
+        log_x: !sweep,
+        log_y: false,
+    }
 }
 
 #[cfg(test)]
@@ -194,6 +267,7 @@ mod tests {
     use crate::elastic::Elastic;
     use crate::elasticity::IsotropicElasticity;
     use crate::mpm::{run_study, Scene};
+    use approx::assert_relative_eq;
 
     fn study() -> StudyResult {
         let s: Scene = toml::from_str(
@@ -229,6 +303,8 @@ mod tests {
             "profiles.csv",
             "porosity_profile.png",
             "stress_profile.svg",
+            "dissipation_per_area.png",
+            "dissipation_per_area.svg",
         ] {
             assert!(dir.join(f).exists(), "{f}");
         }
@@ -252,6 +328,49 @@ mod tests {
         ] {
             assert!(arr[0].get(key).is_some(), "{key}");
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn dissipation_plot_works() {
+        let mut r = study();
+        // Elastic levels: no decohesion, so only D_pl and D_band, against h in mm.
+        let p = dissipation_plot(&r);
+        assert!(p.log_x);
+        let names: Vec<&str> = p.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(names, ["D_pl", "D_band"]);
+        assert_eq!(p.series[0].points.len(), 2);
+        assert_relative_eq!(p.series[0].points[1].0, 0.5);
+        // With decohesion the total comes first, in kJ/m².
+        r.levels[0].ledger.plastic = 3e3;
+        r.levels[0].ledger.decohesion = 2e3;
+        let p = dissipation_plot(&r);
+        assert_eq!(p.series.len(), 4);
+        assert_eq!(p.series[0].label, "D_pl + D_dec");
+        assert_relative_eq!(p.series[0].points[0].1, 5.0);
+        assert_relative_eq!(p.series[3].points[0].1, 2.0);
+        // A sweep: x is the impact velocity, one set of series per cell size.
+        r.scene.impact_velocity = None;
+        r.scene.impact_velocities = Some(vec![100.0, 200.0]);
+        r.levels[1].cell_size = r.levels[0].cell_size;
+        r.levels[1].impact_velocity = 200.0;
+        let p = dissipation_plot(&r);
+        assert!(!p.log_x);
+        assert_eq!(p.series.len(), 4);
+        assert_eq!(p.series[0].label, "D_pl + D_dec, h = 1 mm");
+        assert_relative_eq!(p.series[0].points[1].0, 200.0);
+    }
+
+    #[test]
+    fn dissipation_plot_handles_errors() {
+        // No levels: no series, and writing the empty plot still succeeds.
+        let mut r = study();
+        r.levels.clear();
+        let p = dissipation_plot(&r);
+        assert!(p.series.is_empty());
+        let dir = std::env::temp_dir().join(format!("voidlab-mpm-dis-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write_line_plot(&dir.join("d"), &p).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
     }
 
