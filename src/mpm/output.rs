@@ -192,6 +192,9 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
     Ok(levels_json(result))
 }
 
+/// A scalar of a level, such as one term of its energy ledger.
+type LevelMeasure = fn(&LevelResult) -> f64;
+
 /// The dissipation per area of every level, in kJ/m²: against the cell size in mm
 /// (logarithmic) for a mesh study, against the impact velocity for a sweep (one set of
 /// series per cell size).
@@ -201,7 +204,7 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
 /// ```
 pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
     let sweep = is_sweep(result);
-    let terms: [(&str, fn(&LevelResult) -> f64); 4] = [
+    let terms: [(&str, LevelMeasure); 4] = [
         ("D_pl + D_dec", |l| l.ledger.plastic + l.ledger.decohesion),
         ("D_pl", |l| l.ledger.plastic),
         ("D_band", |l| l.localized_plastic_dissipation),
