@@ -13,7 +13,9 @@
 //! - The cure (issue 6, "With decohesion"): near the spall threshold (v = 30 m/s, a pulse of
 //!   Z_L v/2 = 702 MPa, 8 % above τ_n0) the decohesion energy per area and the final
 //!   free-surface velocity converge under refinement, the two finest of four levels agree
-//!   within 5 %, and the energy error is below 2 % on every level.
+//!   within 5 %, and the energy error is below 2 % on every level. The apparent spall
+//!   strength, which the Gurson study cannot converge (E.4), is reported on every level,
+//!   estimates τ_n0 within 10 % and agrees within 5 % between the finest two.
 //!
 //! - The cure with the GTN bulk and the det-A(e1) trigger, on the bundled
 //!   `cases/mpm/flyer_plate_decohesion.toml` (500 m/s, tension-only nucleation, G_I = 2 kJ/m²):
@@ -83,6 +85,25 @@ fn run(cells: &[f64], v: f64, opening_energy: f64) -> Result<StudyResult, MpmErr
         },
         false,
     )
+}
+
+/// A bundled MPM case run on the seed's five levels (1 mm to 62.5 µm; the cases' sixth level
+/// and the check runs are too slow for a test and are reported in docs/notes/mpm4.md).
+fn run_bundled_on_seed_levels(name: &str) -> (voidlab::app::mpm::PreparedMpm, StudyResult) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases/mpm")
+        .join(name);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut m = voidlab::app::mpm::prepare(&file, &text).unwrap();
+    m.case.scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let r = voidlab::app::mpm::simulate(&m, &m.case.scene).unwrap();
+    (m, r)
+}
+
+/// Relative change between the two finest levels, |a_n − a_{n−1}|/|a_n|.
+fn finest_change(a: &[f64]) -> f64 {
+    let n = a.len();
+    (a[n - 1] - a[n - 2]).abs() / a[n - 1].abs()
 }
 
 #[test]
@@ -157,6 +178,7 @@ fn decohesion_cure_converges() {
     let r = run(&cells, 30.0, g).unwrap();
     let mut d_dec = Vec::new();
     let mut u_final = Vec::new();
+    let mut spall_strength = Vec::new();
     for l in &r.levels {
         let separated: Vec<f64> = (0..l.profile.position.len())
             .filter(|&i| l.profile.failed[i])
@@ -180,11 +202,18 @@ fn decohesion_cure_converges() {
         assert!(l.ledger.decohesion >= separated.len() as f64 * g * (1.0 - 1e-6));
         d_dec.push(l.ledger.decohesion);
         u_final.push(l.signal.final_velocity);
+        // E.4: the apparent spall strength is reported on every level and estimates τ_n0
+        // (measured 679, 679, 665, 654 MPa).
+        let spall = l.signal.spall_strength.expect("a pullback on every level");
+        assert!((spall - TAU).abs() < 0.1 * TAU, "spall strength {spall}");
+        spall_strength.push(spall);
     }
-    let n = cells.len();
-    let rel = |a: &[f64]| (a[n - 1] - a[n - 2]).abs() / a[n - 1];
-    assert!(rel(&d_dec) < 0.05, "D_dec {d_dec:?}");
-    assert!(rel(&u_final) < 0.05, "final u_fs {u_final:?}");
+    assert!(finest_change(&d_dec) < 0.05, "D_dec {d_dec:?}");
+    assert!(finest_change(&u_final) < 0.05, "final u_fs {u_final:?}");
+    assert!(
+        finest_change(&spall_strength) < 0.05,
+        "spall strength {spall_strength:?}"
+    );
 }
 
 #[test]
@@ -257,25 +286,6 @@ fn onset_screen_matches_check() {
         state = u.state;
     }
     assert!(crossed, "the path must reach det A(e1) = 0");
-}
-
-/// A bundled MPM case run on the seed's five levels (1 mm to 62.5 µm; the cases' sixth level
-/// and the check runs are too slow for a test and are reported in docs/notes/mpm4.md).
-fn run_bundled_on_seed_levels(name: &str) -> (voidlab::app::mpm::PreparedMpm, StudyResult) {
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases/mpm")
-        .join(name);
-    let text = std::fs::read_to_string(&file).unwrap();
-    let mut m = voidlab::app::mpm::prepare(&file, &text).unwrap();
-    m.case.scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
-    let r = voidlab::app::mpm::simulate(&m, &m.case.scene).unwrap();
-    (m, r)
-}
-
-/// Relative change between the two finest levels, |a_n − a_{n−1}|/|a_n|.
-fn finest_change(a: &[f64]) -> f64 {
-    let n = a.len();
-    (a[n - 1] - a[n - 2]).abs() / a[n - 1].abs()
 }
 
 #[test]
