@@ -1,7 +1,8 @@
 //! Goal: the bundled MPM cases (`cases/mpm/*.toml`) carry a `[scene]` table that the MPM
 //! accepts (interface.md "MPM runs": fixed keys, unknown keys rejected), with the seed's
 //! conditions (issue 6: 1.0 cm target, 3 particles per cell, cell sizes 0.1 … 0.00625 cm,
-//! 0–5 µs), and the decohesion cases have a sixth, finer level.
+//! 0–5 µs), the decohesion cases have a sixth, finer level, and the cure's control
+//! (`flyer_plate_nucleation.toml`) runs the decohesion case's scene.
 
 use voidlab::mpm::Scene;
 
@@ -27,6 +28,19 @@ fn bundled_cases_work() {
     let d = scene("flyer_plate_decohesion.toml");
     assert_eq!(d.cell_sizes.len(), 6);
     assert!(d.cell_sizes[5] < seed[4]);
+    // The cure's control differs from the decohesion case only in its missing [decohesion].
+    let c = scene("flyer_plate_nucleation.toml");
+    assert_eq!(c, d);
+    let table = |name: &str| -> toml::Table {
+        let path = format!("{}/cases/mpm/{name}", env!("CARGO_MANIFEST_DIR"));
+        toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let (tc, td) = (
+        table("flyer_plate_nucleation.toml"),
+        table("flyer_plate_decohesion.toml"),
+    );
+    assert_eq!(tc["material"], td["material"]);
+    assert!(tc.get("decohesion").is_none() && td.get("decohesion").is_some());
     let e = scene("flyer_plate_decohesion_elastic.toml");
     assert_eq!(e.cell_sizes.len(), 6);
     assert_eq!(e.cell_sizes[..5], seed);
