@@ -6,10 +6,13 @@
 
 use voidlab::mpm::Scene;
 
-fn scene(name: &str) -> Scene {
+fn case_table(name: &str) -> toml::Table {
     let path = format!("{}/cases/mpm/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let value: toml::Table = toml::from_str(&text).unwrap();
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn scene(name: &str) -> Scene {
+    let value = case_table(name);
     assert_eq!(value["kind"].as_str(), Some("mpm"));
     let s: Scene = value["scene"].clone().try_into().unwrap();
     s.validate().unwrap();
@@ -31,13 +34,9 @@ fn bundled_cases_work() {
     // The cure's control differs from the decohesion case only in its missing [decohesion].
     let c = scene("flyer_plate_nucleation.toml");
     assert_eq!(c, d);
-    let table = |name: &str| -> toml::Table {
-        let path = format!("{}/cases/mpm/{name}", env!("CARGO_MANIFEST_DIR"));
-        toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-    };
     let (tc, td) = (
-        table("flyer_plate_nucleation.toml"),
-        table("flyer_plate_decohesion.toml"),
+        case_table("flyer_plate_nucleation.toml"),
+        case_table("flyer_plate_decohesion.toml"),
     );
     assert_eq!(tc["material"], td["material"]);
     assert!(tc.get("decohesion").is_none() && td.get("decohesion").is_some());
@@ -51,12 +50,7 @@ fn bundled_cases_work() {
 #[test]
 fn bundled_cases_handle_errors() {
     // An unknown key in [scene] is rejected and named.
-    let text = std::fs::read_to_string(format!(
-        "{}/cases/mpm/flyer_plate_gurson.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let mut value: toml::Table = toml::from_str(&text).unwrap();
+    let mut value = case_table("flyer_plate_gurson.toml");
     value["scene"]
         .as_table_mut()
         .unwrap()
