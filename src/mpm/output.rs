@@ -211,28 +211,25 @@ pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
         ("D_dec", |l| l.ledger.decohesion),
     ];
     let decoheres = result.levels.iter().any(|l| l.ledger.decohesion > 0.0);
-    let mut groups: Vec<f64> = Vec::new();
+    // A mesh study is one group; a sweep has one group (series set) per cell size.
+    let mut groups: Vec<Vec<&LevelResult>> = Vec::new();
     for l in &result.levels {
-        if sweep && !groups.contains(&l.cell_size) {
-            groups.push(l.cell_size);
+        match groups
+            .iter_mut()
+            .find(|g| !sweep || g[0].cell_size == l.cell_size)
+        {
+            Some(g) => g.push(l),
+            None => groups.push(vec![l]),
         }
     }
-    if !sweep && !result.levels.is_empty() {
-        groups.push(f64::NAN);
-    }
     let mut series = Vec::new();
-    for g in groups {
-        let members: Vec<&LevelResult> = result
-            .levels
-            .iter()
-            .filter(|l| !sweep || l.cell_size == g)
-            .collect();
+    for members in &groups {
         for (name, value) in terms {
             if !decoheres && name != "D_pl" && name != "D_band" {
                 continue;
             }
             let label = if sweep {
-                format!("{name}, h = {} mm", g * 1e3)
+                format!("{name}, h = {} mm", members[0].cell_size * 1e3)
             } else {
                 name.to_string()
             };
