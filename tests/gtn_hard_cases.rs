@@ -565,6 +565,27 @@ fn softening_nucleation(f0: f64) -> GtnParameters {
     p
 }
 
+/// The softening-nucleation material with backward-Euler growth (as the random runs drew
+/// it), and its state after one `preload` increment from the virgin state; the property run's
+/// vectors are Mandel components.
+fn softening_backward_euler_preloaded(
+    f0: f64,
+    preload: [f64; 6],
+) -> (Gtn<LinearHardening, NoCoalescence, ChuNeedleman>, GtnState) {
+    let mut p = softening_nucleation(f0);
+    p.porosity_update = PorosityUpdate::BackwardEuler;
+    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
+    let s = b
+        .update(
+            &b.initial_state(),
+            &Mandel::from_column_slice(&preload),
+            Tangents::NONE,
+        )
+        .unwrap()
+        .state;
+    (b, s)
+}
+
 /// The case's material and its two increments.
 fn softening_nucleation_case() -> (
     Gtn<LinearHardening, NoCoalescence, ChuNeedleman>,
@@ -922,20 +943,18 @@ fn void_closure_jump_is_rounding_amplified() {
 /// ε_M,max = (10⁻³ − 1) σ_0/H, which a 5× larger increment reaches when cut.
 #[test]
 fn softening_compaction_large_step_is_cut_not_failed() {
-    let mut p = softening_nucleation(10f64.powf(-4.468606988753885));
-    p.porosity_update = PorosityUpdate::BackwardEuler;
-    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
-    // the property run's vectors are Mandel components
-    let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
-    let preload = c([
-        0.04544227773214318,
-        0.015022934436913656,
-        0.013084684349889407,
-        0.02524486674575399,
-        0.05043035968251123,
-        -0.0495647750683335,
-    ]);
-    let step = c([
+    let (b, s) = softening_backward_euler_preloaded(
+        10f64.powf(-4.468606988753885),
+        [
+            0.04544227773214318,
+            0.015022934436913656,
+            0.013084684349889407,
+            0.02524486674575399,
+            0.05043035968251123,
+            -0.0495647750683335,
+        ],
+    );
+    let step = Mandel::from_column_slice(&[
         0.01803404770511783,
         -0.02435103502517109,
         -0.061915720637343546,
@@ -943,10 +962,6 @@ fn softening_compaction_large_step_is_cut_not_failed() {
         0.06056425805654119,
         -0.02491051595135644,
     ]);
-    let s = b
-        .update(&b.initial_state(), &preload, Tangents::NONE)
-        .unwrap()
-        .state;
     for scale in [1.0, 1.05, 1.2] {
         match b.update(&s, &(step * scale), Tangents::NONE) {
             Err(MaterialError::NoSolution { .. }) => {}
@@ -999,19 +1014,18 @@ fn softening_compaction_large_step_is_cut_not_failed() {
 /// and central differences of the return map (relative error ≤ 1e-6).
 #[test]
 fn softening_step_takes_the_smaller_root() {
-    let mut p = softening_nucleation(10f64.powf(-5.557389031671406));
-    p.porosity_update = PorosityUpdate::BackwardEuler;
-    let b = Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(p).unwrap();
-    let c = |v: [f64; 6]| Mandel::from_column_slice(&v);
-    let preload = c([
-        0.019802879799519044,
-        0.005826276648178541,
-        -0.016842105612498503,
-        -0.013648315755363403,
-        0.018950235908966103,
-        -0.008543023960251415,
-    ]);
-    let step = c([
+    let (b, s) = softening_backward_euler_preloaded(
+        10f64.powf(-5.557389031671406),
+        [
+            0.019802879799519044,
+            0.005826276648178541,
+            -0.016842105612498503,
+            -0.013648315755363403,
+            0.018950235908966103,
+            -0.008543023960251415,
+        ],
+    );
+    let step = Mandel::from_column_slice(&[
         -0.03791904271893103,
         -0.031199272626760362,
         0.035821907562672894,
@@ -1019,10 +1033,6 @@ fn softening_step_takes_the_smaller_root() {
         0.039923895677199124,
         -0.00499785815048131,
     ]);
-    let s = b
-        .update(&b.initial_state(), &preload, Tangents::NONE)
-        .unwrap()
-        .state;
     let mut d = Mandel4::zeros();
     let u = b.update(&s, &step, Tangents::consistent(&mut d)).unwrap();
     check_state(b.parameters(), &u.state, "softening step");
