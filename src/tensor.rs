@@ -231,6 +231,30 @@ pub fn principal_values(a: &Mandel) -> [f64; 3] {
     v
 }
 
+/// Central differences of a strain-to-stress map around `strain`, one Mandel strain
+/// component at a time: the finite-difference reference for consistent tangents.
+///
+/// ```text
+/// D_:j ≈ (σ(ε + h e_j) − σ(ε − h e_j)) / (2h),   j = 1 … 6 (Mandel basis e_j)
+/// ```
+/// The first error of `stress` is returned (a point that fails in a neighbour has no
+/// tangent to compare).
+pub fn central_differences<E>(
+    mut stress: impl FnMut(&Mandel) -> Result<Mandel, E>,
+    strain: &Mandel,
+    h: f64,
+) -> Result<Mandel4, E> {
+    let mut d = Mandel4::zeros();
+    for j in 0..6 {
+        let mut e = Mandel::zeros();
+        e[j] = h;
+        let up = stress(&(strain + e))?;
+        let down = stress(&(strain - e))?;
+        d.set_column(j, &((up - down) / (2.0 * h)));
+    }
+    Ok(d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -344,6 +368,39 @@ mod tests {
         assert_relative_eq!(double_dot(&s, &s), 0.5, epsilon = 1e-15);
         let t = traction(&sample(), &n);
         assert_relative_eq!(t, to_matrix3(&sample()) * n, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn central_differences_works() {
+        // A linear map is differenced exactly; a quadratic one to O(h²) (here exactly, since
+        // the central difference of a quadratic has no error term).
+        let c = volumetric_projector() * 3.0 + deviatoric_projector() * 2.0;
+        let d = central_differences(|e| Ok::<_, ()>(c * e), &sample(), 1e-3).unwrap();
+        assert_relative_eq!(d, c, epsilon = 1e-12);
+        let q = |e: &Mandel| Ok::<_, ()>(e.component_mul(e));
+        let d = central_differences(q, &sample(), 1e-4).unwrap();
+        assert_relative_eq!(d, Mandel4::from_diagonal(&(2.0 * sample())), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn central_differences_handles_errors() {
+        // The map's error is passed on, from the first failing neighbour.
+        let mut calls = 0;
+        let e = central_differences(
+            |e: &Mandel| {
+                calls += 1;
+                if e[2] > 0.6 {
+                    Err(e[2])
+                } else {
+                    Ok(*e)
+                }
+            },
+            &sample(),
+            0.2,
+        )
+        .unwrap_err();
+        assert_relative_eq!(e, 0.7);
+        assert_eq!(calls, 5);
     }
 
     #[test]

@@ -273,23 +273,12 @@ fn snap_back_is_refused_with_the_limit() {
 }
 
 fn fd_tangent(b: &Point, state: &DecoheringState<Mandel>, de: &Mandel) -> Mandel4 {
-    let mut d = Mandel4::zeros();
-    for k in 0..6 {
-        let mut h = Mandel::zeros();
-        h[k] = 1e-9;
-        let p = b
-            .update(state, &(de + h), Tangents::NONE)
-            .unwrap()
-            .state
-            .stress;
-        let q = b
-            .update(state, &(de - h), Tangents::NONE)
-            .unwrap()
-            .state
-            .stress;
-        d.set_column(k, &((p - q) / 2e-9));
-    }
-    d
+    tensor::central_differences(
+        |e| b.update(state, e, Tangents::NONE).map(|u| u.state.stress),
+        de,
+        1e-9,
+    )
+    .unwrap()
 }
 
 #[test]

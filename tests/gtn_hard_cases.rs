@@ -390,15 +390,12 @@ fn central_differences<B: Behaviour<State = GtnState>>(
     de: &Mandel,
     h: f64,
 ) -> Mandel4 {
-    let mut m = Mandel4::zeros();
-    for j in 0..6 {
-        let mut e = Mandel::zeros();
-        e[j] = h;
-        let up = b.update(s, &(de + e), Tangents::NONE).unwrap().state.stress;
-        let dn = b.update(s, &(de - e), Tangents::NONE).unwrap().state.stress;
-        m.set_column(j, &((up - dn) / (2.0 * h)));
-    }
-    m
+    tensor::central_differences(
+        |e| b.update(s, e, Tangents::NONE).map(|u| u.state.stress),
+        de,
+        h,
+    )
+    .unwrap()
 }
 
 /// Checks one update of `b` from `s` by `de`: success, invariants, dissipation ≥ 0, and the

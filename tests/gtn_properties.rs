@@ -12,7 +12,7 @@ use voidlab::elasticity::IsotropicElasticity;
 use voidlab::error::MaterialError;
 use voidlab::gtn::*;
 use voidlab::material::{Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents};
-use voidlab::tensor::{Mandel, Mandel4};
+use voidlab::tensor::{self, Mandel, Mandel4};
 
 /// Parameter sets covering every instantiation and both growth updates.
 fn parameter_set(which: usize, f0: f64, backward_euler: bool) -> GtnParameters {
@@ -153,22 +153,17 @@ impl BehaviourVisitor for Check {
         if b.failed(&u.state) {
             return Ok(());
         }
+        // a neighbour that fails or errs has no stress to difference
         let fd = |h: f64| -> Option<Mandel4> {
-            let mut m = Mandel4::zeros();
-            for j in 0..6 {
-                let mut e = Mandel::zeros();
-                e[j] = h;
-                let up = b.update(&s, &(self.step + e), Tangents::NONE).ok()?;
-                let dn = b.update(&s, &(self.step - e), Tangents::NONE).ok()?;
-                if b.failed(&up.state) || b.failed(&dn.state) {
-                    return None;
-                }
-                m.set_column(
-                    j,
-                    &((b.stress(&up.state) - b.stress(&dn.state)) / (2.0 * h)),
-                );
-            }
-            Some(m)
+            tensor::central_differences(
+                |e| match b.update(&s, e, Tangents::NONE) {
+                    Ok(u) if !b.failed(&u.state) => Ok(b.stress(&u.state)),
+                    _ => Err(()),
+                },
+                &self.step,
+                h,
+            )
+            .ok()
         };
         let h = 1e-7 * self.step.norm().max(1e-4) / 1e-2;
         let (Some(f1), Some(f2), Some(f4)) = (fd(h), fd(2.0 * h), fd(4.0 * h)) else {

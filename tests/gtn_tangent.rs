@@ -28,14 +28,15 @@ fn fd_error<B: Behaviour>(b: &B, state: &B::State, de: &Mandel) -> (f64, Mandel4
         .unwrap();
     let d = t_u.consistent.unwrap();
     let h = 1e-7;
-    let mut fd = Mandel4::zeros();
-    for j in 0..6 {
-        let mut e = Mandel::zeros();
-        e[j] = h;
-        let sp = b.stress(&b.update(state, &(de + e), Tangents::NONE).unwrap().state);
-        let sm = b.stress(&b.update(state, &(de - e), Tangents::NONE).unwrap().state);
-        fd.set_column(j, &((sp - sm) / (2.0 * h)));
-    }
+    let fd = tensor::central_differences(
+        |e| {
+            b.update(state, e, Tangents::NONE)
+                .map(|u| b.stress(&u.state))
+        },
+        de,
+        h,
+    )
+    .unwrap();
     ((fd - d).amax() / d.amax(), d)
 }
 

@@ -371,19 +371,12 @@ mod tests {
         de: &Mandel,
         le: f64,
     ) -> Mandel4 {
-        let mut d = Mandel4::zeros();
-        for k in 0..6 {
-            let mut e = Mandel::zeros();
-            e[k] = 1e-9;
-            let p = crack_update(el, cr, s, &(de + e), le, false)
-                .unwrap()
-                .stress;
-            let m = crack_update(el, cr, s, &(de - e), le, false)
-                .unwrap()
-                .stress;
-            d.set_column(k, &((p - m) / 2e-9));
-        }
-        d
+        tensor::central_differences(
+            |e| crack_update(el, cr, s, e, le, false).map(|u| u.stress),
+            de,
+            1e-9,
+        )
+        .unwrap()
     }
 
     #[test]
