@@ -90,9 +90,9 @@ impl BehaviourVisitor for Bench<'_> {
             bench.iter(|| {
                 black_box(
                     run_path(&b, &p, &settings, &NoProbe, ())
+                        .into_result()
                         .unwrap()
-                        .records
-                        .len(),
+                        .records,
                 )
             })
         });
@@ -101,9 +101,9 @@ impl BehaviourVisitor for Bench<'_> {
             bench.iter(|| {
                 black_box(
                     run_path(&b, &p, &settings, &LocalizationProbe::<false>, virgin)
+                        .into_result()
                         .unwrap()
-                        .records
-                        .len(),
+                        .records,
                 )
             })
         });
@@ -134,7 +134,13 @@ fn bench_pipeline(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .sample_size(10);
     g.bench_function("mfront_triaxiality1_10000_steps_with_output", |bench| {
-        bench.iter(|| black_box(voidlab::app::run_case(&case, Some(&out)).unwrap().pass()))
+        bench.iter(|| {
+            black_box(
+                voidlab::app::run_case(&case, Some(&out), &Default::default())
+                    .unwrap()
+                    .pass(),
+            )
+        })
     });
     g.finish();
     let _ = std::fs::remove_dir_all(&dir);

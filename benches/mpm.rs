@@ -33,14 +33,22 @@ fn scene(v: f64) -> Scene {
 
 fn bench_level<B: Behaviour>(c: &mut Criterion, name: &str, behaviour: &B, v: f64) {
     let s = scene(v);
-    let probe = run_level(&s, 7850.0, behaviour, v, 6.25e-5, &|_| {}).expect("bench run");
+    let probe = run_level(&s, 7850.0, behaviour, v, 6.25e-5, &mut |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .expect("bench run");
     let mut g = c.benchmark_group("mpm");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1))
         .throughput(Throughput::Elements((probe.particles * probe.steps) as u64));
     g.bench_function(name, |b| {
-        b.iter(|| run_level(&s, 7850.0, behaviour, v, 6.25e-5, &|_| {}).expect("bench run"))
+        b.iter(|| {
+            run_level(&s, 7850.0, behaviour, v, 6.25e-5, &mut |_| {
+                std::ops::ControlFlow::Continue(())
+            })
+            .expect("bench run")
+        })
     });
     g.finish();
 }

@@ -28,6 +28,72 @@ pub fn known(name: &str) -> bool {
     FORMULAS.iter().any(|(n, _)| *n == name)
 }
 
+/// The stress quantities [`stress_quantity`] reads.
+const STRESS_QUANTITIES: [&str; 8] = [
+    "s11",
+    "s22",
+    "s33",
+    "s23",
+    "s13",
+    "s12",
+    "mean_stress",
+    "von_mises",
+];
+
+/// Whether formula `name` gives a value for `quantity` with this material, decided before
+/// the run (so that a check it cannot serve is bad input, not a failed check).
+pub fn supports(spec: &MaterialSpec, name: &str, quantity: &str) -> Result<(), String> {
+    let (quantities, needs): (&[&str], Option<&str>) = match name {
+        "elastic_stress" => (&STRESS_QUANTITIES, None),
+        "gtn_hydrostatic_limit" => (&["mean_stress"], Some("gtn")),
+        "gtn_hydrostatic_path" => (
+            &[
+                "mean_stress",
+                "s11",
+                "s22",
+                "s33",
+                "porosity",
+                "matrix_plastic_strain",
+            ],
+            Some("gtn"),
+        ),
+        "gtn_pure_shear_plateau" => (&["s12"], Some("gtn")),
+        "gtn_uniaxial_stress_yield" => (&["s11"], Some("gtn")),
+        "gtn_uniaxial_stress" => (&["s11", "von_mises", "porosity"], Some("gtn")),
+        "von_mises_uniaxial_stress" => (&["s11"], Some("von_mises")),
+        "decohesion_opening_energy" | "decohesion_shear_energy" => (
+            &["decohesion_energy_per_area", "dissipation_per_area"],
+            Some("decohesion"),
+        ),
+        "decohesion_uniaxial_strain" => (&["s11", "s22", "s33"], Some("decohesion")),
+        other => return Err(format!("unknown formula \"{other}\"")),
+    };
+    if !quantities.contains(&quantity) {
+        return Err(format!(
+            "formula {name} gives no value for quantity \"{quantity}\"; it gives {}",
+            quantities.join(", ")
+        ));
+    }
+    match needs {
+        Some("gtn") if spec.gtn().is_none() => {
+            Err(format!("formula {name} needs model = \"gtn\""))
+        }
+        Some("von_mises")
+            if spec
+                .gtn()
+                .is_none_or(|p| p.porosity != 0.0 || p.nucleation.is_some()) =>
+        {
+            Err(format!(
+                "formula {name} needs model = \"gtn\" with porosity = 0 and no nucleation (von Mises)"
+            ))
+        }
+        Some("decohesion") if spec.decohesion.is_none() => {
+            Err(format!("formula {name} needs [decohesion]"))
+        }
+        _ => Ok(()),
+    }
+}
+
 fn get(row: &Row, key: &str) -> Result<f64, String> {
     row.get(key)
         .copied()

@@ -247,6 +247,13 @@ pub trait Behaviour: Send + Sync {
         false
     }
 
+    /// Why the point has failed as a material, if it has: it carries no stress any more, so
+    /// nothing a driver computes after it is physics, and a point run ends there. A fully
+    /// separated crack is not such a failure (it still carries contact in compression).
+    fn failure(&self, _state: &Self::State) -> Option<&'static str> {
+        None
+    }
+
     /// Stored (recoverable) energy per unit volume, `½ σ : C⁻¹ : σ`.
     fn stored_energy(&self, state: &Self::State) -> f64 {
         self.elasticity().stored_energy(&self.stress(state))

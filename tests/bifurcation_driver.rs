@@ -33,9 +33,9 @@ plots = false
 /// min det_a_ratio over the plastic part of the run (ε_M > 0).
 fn min_ratio(text: &str) -> f64 {
     let prep = point::prepare(Path::new("j2.toml"), text).unwrap();
-    let r = point::simulate(&prep, &prep.path).unwrap().results;
-    let g = r.history.column("det_a_ratio").unwrap();
-    let em = r.history.column("matrix_plastic_strain").unwrap();
+    let (_, history) = point::simulate_collect(&prep, &prep.path).unwrap();
+    let g = history.column("det_a_ratio").unwrap();
+    let em = history.column("matrix_plastic_strain").unwrap();
     let plastic: Vec<f64> = g
         .iter()
         .zip(&em)
@@ -123,11 +123,11 @@ e33 = [0, 0]
 plots = false
 "#;
     let prep = point::prepare(Path::new("coarse.toml"), text).unwrap();
-    let r = point::simulate(&prep, &prep.path).unwrap();
+    let (r, history) = point::simulate_collect(&prep, &prep.path).unwrap();
     assert!(r.effects.iter().any(|e| e == "bifurcation"));
     let onset = r
-        .results
         .onset
+        .clone()
         .expect("det A crosses zero inside one of the 1e-3 steps");
     assert!(
         onset["det_a_ratio"].abs() < 1e-8,
@@ -153,12 +153,7 @@ plots = false
     );
     for c in ["s11", "porosity", "n1", "m1"] {
         assert!(
-            r.results
-                .history
-                .column(c)
-                .unwrap()
-                .iter()
-                .all(|v| v.is_finite()),
+            history.column(c).unwrap().iter().all(|v| v.is_finite()),
             "{c}"
         );
     }

@@ -63,28 +63,23 @@ fn scene(cells: &[f64], v: f64) -> Scene {
 
 fn run(cells: &[f64], v: f64, opening_energy: f64) -> Result<StudyResult, MpmError> {
     let el = IsotropicElasticity::new(207e9, 0.3).unwrap();
-    run_study(
-        &scene(cells, v),
-        RHO,
-        |h| {
-            let p = DecohesionParameters {
-                normal_strength: TAU,
-                shear_strength: TAU,
-                opening_energy,
-                shear_energy: opening_energy,
-                effective_length: h / 3.0,
-                jump_direction: JumpDirection::FixedMode,
-            };
-            Ok(Decohering::new(
-                Elastic::new(el),
-                p,
-                PrescribedOnset {
-                    normal: Vector3::x(),
-                },
-            )?)
-        },
-        false,
-    )
+    run_study(&scene(cells, v), RHO, |h| {
+        let p = DecohesionParameters {
+            normal_strength: TAU,
+            shear_strength: TAU,
+            opening_energy,
+            shear_energy: opening_energy,
+            effective_length: h / 3.0,
+            jump_direction: JumpDirection::FixedMode,
+        };
+        Ok(Decohering::new(
+            Elastic::new(el),
+            p,
+            PrescribedOnset {
+                normal: Vector3::x(),
+            },
+        )?)
+    })
 }
 
 /// A bundled MPM case run on the seed's five levels (1 mm to 62.5 µm; the cases' sixth level
@@ -96,7 +91,7 @@ fn run_bundled_on_seed_levels(name: &str) -> (voidlab::app::mpm::PreparedMpm, St
     let text = std::fs::read_to_string(&file).unwrap();
     let mut m = voidlab::app::mpm::prepare(&file, &text).unwrap();
     m.case.scene.cell_sizes = vec![1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
-    let r = voidlab::app::mpm::simulate(&m, &m.case.scene).unwrap();
+    let r = voidlab::app::mpm::simulate(&m, &m.case.scene, None).unwrap();
     (m, r)
 }
 

@@ -47,7 +47,7 @@ fn scene(cells: &[f64], v: f64, shape: &str, cfl: f64) -> Scene {
 }
 
 fn study(cells: &[f64]) -> Vec<LevelResult> {
-    run_study(&scene(cells, V, "gimp", 0.5), RHO, |_| Ok(steel()), false)
+    run_study(&scene(cells, V, "gimp", 0.5), RHO, |_| Ok(steel()))
         .unwrap()
         .levels
 }
@@ -173,7 +173,7 @@ fn momentum_energy_and_contact_work() {
 }
 
 fn plateau_roughness(shape: &str, h: f64, v: f64) -> (f64, LevelResult) {
-    let l = run_study(&scene(&[h], v, shape, 0.5), RHO, |_| Ok(steel()), false)
+    let l = run_study(&scene(&[h], v, shape, 0.5), RHO, |_| Ok(steel()))
         .unwrap()
         .levels
         .remove(0);
@@ -206,7 +206,7 @@ fn gimp_suppresses_cell_crossing_noise() {
 
 #[test]
 fn too_large_cfl_is_refused() {
-    let e = run_study(&scene(&[5e-4], V, "gimp", 1.5), RHO, |_| Ok(steel()), false).unwrap_err();
+    let e = run_study(&scene(&[5e-4], V, "gimp", 1.5), RHO, |_| Ok(steel())).unwrap_err();
     match &e {
         MpmError::Scene(p) => {
             assert_eq!(p.name, "cfl");
@@ -223,7 +223,7 @@ fn fast_flyer_is_handled() {
     // so no particle moves more than cfl·h per step and the run stays finite.
     let c = wave_speed();
     let s = scene(&[5e-4], 0.6 * c, "gimp", 0.5);
-    let l = run_study(&s, RHO, |_| Ok(steel()), false)
+    let l = run_study(&s, RHO, |_| Ok(steel()))
         .unwrap()
         .levels
         .remove(0);

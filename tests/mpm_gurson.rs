@@ -36,7 +36,7 @@ fn gurson_impact_below_spall_works() {
         "#,
     )
     .unwrap();
-    let r = run_study(&s, RHO, |_| Ok(gurson()), false).unwrap();
+    let r = run_study(&s, RHO, |_| Ok(gurson())).unwrap();
     let c = r.wave_speed;
     let precursor = 2.0 * 352.95e6 / (RHO * c);
     let mut dissipation = Vec::new();
@@ -116,7 +116,7 @@ fn gurson_mesh_study_does_not_converge() {
         "#,
     )
     .unwrap();
-    let r = run_study(&s, RHO, |_| Ok(gurson()), false).unwrap();
+    let r = run_study(&s, RHO, |_| Ok(gurson())).unwrap();
     let mut closed = Vec::new();
     for l in &r.levels {
         assert!(l
@@ -179,7 +179,7 @@ fn gurson_spall_window_localizes() {
         "#,
     )
     .unwrap();
-    let r = run_study(&s, RHO, |_| Ok(gurson()), false).unwrap();
+    let r = run_study(&s, RHO, |_| Ok(gurson())).unwrap();
     let mut f_max = Vec::new();
     for l in &r.levels {
         let fm = l.profile.porosity.iter().cloned().fold(0.0, f64::max);

@@ -16,22 +16,35 @@ use serde_json::json;
 
 use super::mpm;
 use super::point::{self, PreparedPoint};
-use super::{AppError, EXIT_PASS};
+use super::{AppError, RunOptions, RunStatus, EXIT_BAD_INPUT, EXIT_PASS};
+use crate::case::CaseError;
 use crate::case::Check;
-use crate::case::{self, CaseError, Kind};
 use crate::checks::Row;
 use crate::report::plot::{write_line_plot, LinePlot, Series};
-use crate::report::{self, json_number, Table};
+use crate::report::{self, json_number};
 
 /// One rung of the ladder.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Rung {
     /// Steps (point) or cell size (mpm).
     pub resolution: f64,
     /// Median wall time of one run (s).
     pub wall_seconds: f64,
-    /// Error against the reference.
+    /// Error against the reference (NaN for a rung that did not finish).
     pub error: f64,
+    /// `None` if the rung finished; else why not (cost.csv `status` shows it).
+    pub failure: Option<String>,
+}
+
+impl Rung {
+    /// The `status` of cost.csv: `ok`, or `incomplete` for a rung that did not finish.
+    pub fn status(&self) -> &'static str {
+        if self.failure.is_some() {
+            "incomplete"
+        } else {
+            "ok"
+        }
+    }
 }
 
 /// A finished study.
@@ -85,41 +98,62 @@ pub fn time_median<T>(mut f: impl FnMut() -> Result<T, AppError>) -> Result<(f64
 }
 
 fn final_stress(pr: &point::PointResults) -> Vec<f64> {
-    let h = &pr.results.history;
     ["s11", "s22", "s33", "s23", "s13", "s12"]
         .iter()
-        .map(|c| {
-            h.column(c)
-                .and_then(|v| v.last().copied())
-                .unwrap_or(f64::NAN)
-        })
+        .map(|c| pr.last.get(*c).copied().unwrap_or(f64::NAN))
         .collect()
 }
 
+/// Why a point run did not finish, if it did not.
+fn incomplete(pr: &point::PointResults) -> Option<String> {
+    match &pr.status {
+        RunStatus::Incomplete { reason, .. } => Some(reason.clone()),
+        _ => None,
+    }
+}
+
 /// The step ladder of a point case: factors 2^k, k = −3 … 3 of the case's own steps.
+/// A rung that does not finish is kept as `incomplete`; the others are still measured.
 pub fn point_study(prep: &PreparedPoint) -> Result<CostStudy, AppError> {
     let factors: Vec<f64> = (-3..=3).map(|k| 2f64.powi(k)).collect();
+    let options = RunOptions::default();
     let mut runs = Vec::new();
     for f in &factors {
         let path = prep.path.scaled_steps(*f);
-        let (wall, pr) = time_median(|| point::simulate(prep, &path))?;
+        let (wall, pr) = time_median(|| point::simulate(prep, &path, &options))?;
         runs.push((path.total_steps() as f64, wall, pr));
     }
+    let rung = |n: f64, w: f64, pr: &point::PointResults, error: f64| Rung {
+        resolution: n,
+        wall_seconds: w,
+        error: if incomplete(pr).is_some() {
+            f64::NAN
+        } else {
+            error
+        },
+        failure: incomplete(pr),
+    };
     let (rungs, reference) = if let Some(check) = prep.checks.first() {
         let rungs = runs
             .iter()
-            .map(|(n, w, pr)| {
-                let o = point::evaluate_checks(prep, &pr.results);
-                Rung {
-                    resolution: *n,
-                    wall_seconds: *w,
-                    error: o[0].error,
-                }
-            })
+            .map(|(n, w, pr)| rung(*n, *w, pr, pr.outcomes[0].error))
             .collect();
         (rungs, format!("check \"{}\"", check.name))
     } else {
-        let finest = final_stress(&runs.last().expect("ladder").2);
+        // against the finest rung that finished
+        let Some(finest) = runs.iter().rev().find(|r| incomplete(&r.2).is_none()) else {
+            let rungs = runs
+                .iter()
+                .map(|(n, w, pr)| rung(*n, *w, pr, f64::NAN))
+                .collect();
+            return Ok(CostStudy {
+                resolution_name: "steps",
+                rungs,
+                order: None,
+                reference: "no rung finished".into(),
+            });
+        };
+        let finest = final_stress(&finest.2);
         let scale = finest
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()))
@@ -127,20 +161,15 @@ pub fn point_study(prep: &PreparedPoint) -> Result<CostStudy, AppError> {
         let rungs = runs
             .iter()
             .map(|(n, w, pr)| {
-                let s = final_stress(pr);
-                let e = s
+                let e = final_stress(pr)
                     .iter()
                     .zip(&finest)
                     .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
                     / scale;
-                Rung {
-                    resolution: *n,
-                    wall_seconds: *w,
-                    error: e,
-                }
+                rung(*n, *w, pr, e)
             })
             .collect();
-        (rungs, "the finest run (final stress)".to_string())
+        (rungs, "the finest finished run (final stress)".to_string())
     };
     let mut study = CostStudy {
         resolution_name: "steps",
@@ -152,7 +181,7 @@ pub fn point_study(prep: &PreparedPoint) -> Result<CostStudy, AppError> {
     let usable: Vec<(f64, f64)> = study
         .rungs
         .iter()
-        .filter(|r| r.error > 0.0)
+        .filter(|r| r.failure.is_none() && r.error > 0.0)
         .map(|r| (r.resolution, r.error))
         .collect();
     study.order = observed_order(&usable);
@@ -168,7 +197,7 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
         let h = scene.cell_sizes[0];
         scene.cell_sizes = (0..5).map(|k| h / 2f64.powi(k)).collect();
     }
-    let result = mpm::simulate(m, &scene)?;
+    let result = mpm::simulate(m, &scene, None)?;
     let rows = mpm::level_rows(&result);
     // Only a two-sided check against a true reference measures an error; bounds do not.
     let level_check = m.checks.iter().find(|c| {
@@ -220,7 +249,7 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
             )
         }
     };
-    let rungs: Vec<Rung> = result
+    let mut rungs: Vec<Rung> = result
         .levels
         .iter()
         .zip(errors)
@@ -228,12 +257,28 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
             resolution: l.cell_size,
             wall_seconds: l.wall_seconds,
             error: e,
+            failure: None,
         })
         .collect();
+    // The level that failed, and the finer ones that were not run, are kept as incomplete.
+    if let Some(e) = &result.incomplete {
+        for (k, &h) in scene.cell_sizes.iter().enumerate().skip(rungs.len()) {
+            rungs.push(Rung {
+                resolution: h,
+                wall_seconds: f64::NAN,
+                error: f64::NAN,
+                failure: Some(if k == result.levels.len() {
+                    e.to_string()
+                } else {
+                    "not run: a coarser level failed".into()
+                }),
+            });
+        }
+    }
     // Order in 1/h: error ∝ h^p.
     let usable: Vec<(f64, f64)> = rungs
         .iter()
-        .filter(|r| r.error > 0.0)
+        .filter(|r| r.failure.is_none() && r.error > 0.0)
         .map(|r| (1.0 / r.resolution, r.error))
         .collect();
     Ok(CostStudy {
@@ -246,14 +291,28 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
 
 /// Writes `cost.csv`, `cost.json`, `cost.png` and `cost.svg`.
 pub fn write_study(study: &CostStudy, title: &str, out: &Path) -> Result<(), AppError> {
-    let mut t = Table::new(&[study.resolution_name, "wall_seconds", "error"]);
+    let mut csv = format!("{},wall_seconds,error,status\n", study.resolution_name);
+    let num = |v: f64| {
+        if v.is_finite() {
+            format!("{v:e}")
+        } else {
+            String::new()
+        }
+    };
     for r in &study.rungs {
-        t.push(vec![r.resolution, r.wall_seconds, r.error]);
+        csv.push_str(&format!(
+            "{},{},{},{}\n",
+            num(r.resolution),
+            num(r.wall_seconds),
+            num(r.error),
+            r.status()
+        ));
     }
-    t.write_csv(&out.join("cost.csv"))?;
+    report::atomic_write(&out.join("cost.csv"), csv.as_bytes())?;
     let pts: Vec<(f64, f64)> = study
         .rungs
         .iter()
+        .filter(|r| r.failure.is_none())
         .map(|r| (r.wall_seconds, r.error))
         .collect();
     let order = study
@@ -277,37 +336,51 @@ pub fn write_study(study: &CostStudy, title: &str, out: &Path) -> Result<(), App
             "resolution": study.resolution_name,
             "reference": study.reference,
             "order": study.order.map(json_number),
-            "rungs": study.rungs.iter().map(|r| json!({study.resolution_name: r.resolution, "wall_seconds": r.wall_seconds, "error": json_number(r.error)})).collect::<Vec<_>>(),
+            "rungs": study.rungs.iter().map(|r| json!({
+                study.resolution_name: r.resolution,
+                "wall_seconds": json_number(r.wall_seconds),
+                "error": json_number(r.error),
+                "status": r.status(),
+                "reason": r.failure,
+            })).collect::<Vec<_>>(),
         }),
     )?;
     Ok(())
 }
 
-/// Runs `voidlab cost` on one case.
+/// The default output folder of a cost study: `out/<file stem>-cost/` (beside, not inside,
+/// the folder `voidlab run` replaces).
+pub fn default_out_dir(file: &Path) -> std::path::PathBuf {
+    Path::new("out").join(format!(
+        "{}-cost",
+        file.file_stem().unwrap_or_default().to_string_lossy()
+    ))
+}
+
+/// Runs `voidlab cost` on one case, writing into a staging folder swapped in for `out`.
+/// Exit code 0 if every rung finished, 2 if one did not (the others are kept and plotted).
 pub fn run(file: &Path, out: &Path) -> Result<(CostStudy, i32), AppError> {
-    let text = case::read_text(file)?;
-    let (study, title) = match case::kind_of(file, &text)? {
-        Kind::Point => {
-            let prep = point::prepare(file, &text)?;
-            (point_study(&prep)?, prep.case.title.clone())
-        }
-        Kind::Mpm => {
-            let m = mpm::prepare(file, &text)?;
-            (mpm_study(&m)?, m.case.title.clone())
-        }
-        k => {
+    let prepared = super::prepare(file)?;
+    let staged = report::StagedDir::create(out)?;
+    let (study, title) = match &prepared {
+        super::Prepared::Point(prep) => (point_study(prep)?, prep.case.title.clone()),
+        super::Prepared::Mpm(m) => (mpm_study(m)?, m.case.title.clone()),
+        super::Prepared::Map(_) => {
             return Err(AppError::Case(CaseError::key(
                 file,
                 "kind",
-                format!(
-                    "`voidlab cost` supports kind = \"point\" and \"mpm\"; this case is \"{}\"",
-                    k.name()
-                ),
+                "`voidlab cost` supports kind = \"point\" and \"mpm\"; this case is \"map\"",
             )))
         }
     };
-    write_study(&study, &title, out)?;
-    Ok((study, EXIT_PASS))
+    write_study(&study, &title, staged.path())?;
+    staged.commit()?;
+    let code = if study.rungs.iter().any(|r| r.failure.is_some()) {
+        EXIT_BAD_INPUT
+    } else {
+        EXIT_PASS
+    };
+    Ok((study, code))
 }
 
 #[cfg(test)]

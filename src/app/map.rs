@@ -7,24 +7,24 @@
 //! ```
 //! The points run in parallel (rayon); each one calls the same kernel and driver as a point run.
 
-use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::build::{self, MaterialSpec};
-use super::point::{add_mode_measures, collect};
-use super::{summary_head, AppError, CaseOutcome};
-use crate::case::check::At;
+use super::point::{self as point_kind, onset_of};
+use super::progress::Progress;
+use super::{AppError, CaseOutcome, RunOptions, RunStatus, SummaryHead};
+use crate::case::check::{validate_checks, At, Quantities, QuantityKind};
 use crate::case::map::{stress_ratios, MapCase};
 use crate::case::{self, build_checks, CaseError, Check, Kind, TangentChoice};
-use crate::checks::{self, CheckOutcome, Row, RunResults};
+use crate::checks::{self, CheckOutcome, Row};
 use crate::driver::{
-    run_path, Control, LoadingPath, LocalizationProbe, LocalizationSample, SolverSettings,
-    StepProbe,
+    run_path_observed, Control, LoadingPath, LocalizationProbe, LocalizationSample, RunEnd,
+    SolverSettings, StepProbe,
 };
 use crate::formulas;
 use crate::material::{Behaviour, BehaviourVisitor};
@@ -70,6 +70,32 @@ pub struct PreparedMap {
     checks: Vec<Check>,
 }
 
+/// What a map case produces, for its checks: each check reads every point's onset.
+pub fn quantities(spec: &MaterialSpec) -> Quantities {
+    let mut q = Quantities {
+        onset: true,
+        time: None,
+        allowed_at: Some(&["end", "onset"]),
+        ..Default::default()
+    };
+    q.add(
+        QuantityKind::Column,
+        &point_kind::history_columns(true, false),
+    );
+    q.add(QuantityKind::Column, &point_kind::ONSET_MEASURES);
+    q.add(
+        QuantityKind::Column,
+        &["onset_strain", "onset_porosity", "triaxiality", "lode"],
+    );
+    if spec.gtn().is_some() {
+        q.add(
+            QuantityKind::Column,
+            &["localization_residual", "continuous_onset_residual"],
+        );
+    }
+    q
+}
+
 /// Parses and validates a map case.
 pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
     let case: MapCase = case::parse_toml(file, text)?;
@@ -78,23 +104,26 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
     let (triaxiality, lode) = case.map.axes(file)?;
     let mut settings = case.solver.settings(file)?;
     settings.stop_at_onset = true;
-    let checks = build_checks(file, &case.check, &formulas::known)?;
-    for (i, c) in checks.iter().enumerate() {
-        if !matches!(c.at, At::End | At::Onset) {
-            return Err(CaseError::key(
-                file,
-                format!("check[{i}].at"),
-                "map checks read each point's onset; use \"onset\" (or leave `at` out)",
-            ));
-        }
+    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    for (i, (cfg, c)) in case.check.iter().zip(&checks).enumerate() {
         if matches!(c.reference, case::Reference::Table { .. }) {
-            return Err(CaseError::key(
+            return Err(cfg.error(
                 file,
-                format!("check[{i}].csv"),
+                text,
+                i,
+                "csv",
                 "map checks take a `value` or a `formula`",
             ));
         }
     }
+    validate_checks(
+        file,
+        text,
+        &case.check,
+        &checks,
+        &quantities(&spec),
+        &|f, q| formulas::supports(&spec, f, q),
+    )?;
     Ok(PreparedMap {
         file: file.to_path_buf(),
         case,
@@ -125,7 +154,8 @@ fn point_path(m: &PreparedMap, t: f64, l: f64) -> LoadingPath {
 
 struct RunMap<'a> {
     m: &'a PreparedMap,
-    progress: &'a ProgressBar,
+    progress: &'a Progress,
+    deadline: Option<Instant>,
 }
 
 impl RunMap<'_> {
@@ -144,17 +174,29 @@ impl RunMap<'_> {
         grid.par_iter()
             .map(|&(t, l)| {
                 let path = point_path(m, t, l);
-                let result = run_path(b, &path, &m.settings, probe, virgin);
-                self.progress.inc(1);
-                let (onset, error) = match result {
-                    Err(e) => (None, Some(e.to_string())),
-                    Ok(run) => {
-                        let (results, _) = collect(&run, None, false);
-                        (results.onset, None)
+                let mut seen = 0usize;
+                let run = run_path_observed(b, &path, &m.settings, probe, virgin, &mut |_| {
+                    seen += 1;
+                    if seen.is_multiple_of(256)
+                        && self.deadline.is_some_and(|d| Instant::now() >= d)
+                    {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
                     }
+                });
+                self.progress.inc(1);
+                let error = match &run.end {
+                    RunEnd::Incomplete(e) => Some(e.to_string()),
+                    RunEnd::Stopped => Some("the time limit was reached".to_string()),
+                    RunEnd::Completed | RunEnd::MaterialFailure(_) => None,
+                };
+                let onset = if error.is_some() {
+                    None
+                } else {
+                    onset_of(&run, false).0
                 };
                 let onset = onset.map(|mut row| {
-                    add_mode_measures(&mut row);
                     row.insert("onset_strain".into(), row["e11"]);
                     row.insert("onset_porosity".into(), row["porosity"]);
                     row.insert("triaxiality".into(), t);
@@ -205,33 +247,19 @@ impl BehaviourVisitor for RunMap<'_> {
     }
 }
 
-/// A progress bar on a terminal, hidden otherwise (interface.md).
-pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    if std::io::stderr().is_terminal() {
-        bar.set_style(
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar.set_message(what.to_string());
-    } else {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    bar
-}
-
-/// Runs every map point.
-pub fn simulate(m: &PreparedMap) -> Result<Vec<MapPoint>, AppError> {
-    let progress = progress_bar((m.triaxiality.len() * m.lode.len()) as u64, "map points");
+/// Runs every map point (stopping each at the deadline, if any).
+pub fn simulate(m: &PreparedMap, deadline: Option<Instant>) -> Result<Vec<MapPoint>, AppError> {
+    let progress = Progress::new((m.triaxiality.len() * m.lode.len()) as u64, "map points");
     let points = build::dispatch(
         &m.spec,
         RunMap {
             m,
             progress: &progress,
+            deadline,
         },
     )
     .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?;
-    progress.finish_and_clear();
+    progress.finish();
     Ok(points)
 }
 
@@ -249,21 +277,11 @@ pub fn evaluate_checks(m: &PreparedMap, points: &[MapPoint]) -> Vec<CheckOutcome
                 if !row.contains_key(&c.quantity) {
                     continue;
                 }
-                let mut history = Table::new(&row.keys().collect::<Vec<_>>());
-                history.push(row.values().copied().collect());
                 let c_end = Check {
                     at: At::End,
                     ..c.clone()
                 };
-                let o = checks::evaluate(
-                    &c_end,
-                    &RunResults {
-                        history,
-                        onset: None,
-                        scalars: Row::new(),
-                    },
-                    &f,
-                );
+                let o = checks::evaluate_row(&c_end, row, &f);
                 count += 1;
                 let worse = match &worst {
                     None => true,
@@ -282,16 +300,8 @@ pub fn evaluate_checks(m: &PreparedMap, points: &[MapPoint]) -> Vec<CheckOutcome
                     });
                 }
             }
-            let mut o = worst.unwrap_or(CheckOutcome {
-                name: c.name.clone(),
-                quantity: c.quantity.clone(),
-                value: f64::NAN,
-                reference: f64::NAN,
-                error: f64::NAN,
-                tolerance: c.tolerance,
-                pass: false,
-                note: "no map point reached an onset".into(),
-            });
+            let mut o =
+                worst.unwrap_or_else(|| CheckOutcome::failed(c, "no map point reached an onset"));
             o.note = format!("{} ({count} points)", o.note);
             o
         })
@@ -341,22 +351,28 @@ fn heat_maps(m: &PreparedMap, points: &[MapPoint], out: &Path) -> Result<(), App
     Ok(())
 }
 
-/// Runs a map case end to end.
-pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
+/// Runs a validated map case, writing its results into `out`.
+///
+/// A point that does not converge (or is stopped by the time limit) leaves its cells empty,
+/// is listed in summary.json `failed_points`, and makes the run incomplete (exit 2).
+pub fn execute(m: &PreparedMap, out: &Path, options: &RunOptions) -> Result<CaseOutcome, AppError> {
     let start = Instant::now();
-    let m = prepare(file, text)?;
-    let points = simulate(&m)?;
-    if let Some(p) = points.iter().find(|p| p.error.is_some()) {
-        return Err(AppError::Run {
-            file: m.file.clone(),
-            message: format!(
-                "map point T = {}, L = {}: {}",
+    let points = simulate(m, options.deadline(start))?;
+    let failed: Vec<&MapPoint> = points.iter().filter(|p| p.error.is_some()).collect();
+    let status = match failed.first() {
+        None => RunStatus::Complete,
+        Some(p) => RunStatus::Incomplete {
+            reason: format!(
+                "{} of {} map points did not finish; the first, T = {}, L = {}: {}",
+                failed.len(),
+                points.len(),
                 p.triaxiality,
                 p.lode,
                 p.error.as_deref().unwrap_or_default()
             ),
-        });
-    }
+            last_converged_time: None,
+        },
+    };
     let mut table = Table::new(&MAP_COLUMNS);
     for p in &points {
         let v = |c: &str| p.onset.as_ref().and_then(|r| r.get(c).copied());
@@ -372,29 +388,39 @@ pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError>
     table.write_csv(&out.join("map.csv"))?;
     let mut effects: Vec<String> = vec!["bifurcation".into()];
     if m.case.output.plots {
-        heat_maps(&m, &points, out)?;
+        heat_maps(m, &points, out)?;
         effects.push("plots".into());
     }
-    let outcomes = evaluate_checks(&m, &points);
+    let outcomes = status.gate(evaluate_checks(m, &points));
     let onsets = points.iter().filter(|p| p.onset.is_some()).count();
-    let mut summary = summary_head(
-        &m.file,
-        Kind::Map,
-        &m.case.title,
-        &effects,
-        m.case.map.steps,
-        start.elapsed().as_secs_f64(),
-        &outcomes,
-    );
+    let mut summary = SummaryHead {
+        file: &m.file,
+        kind: Kind::Map,
+        title: &m.case.title,
+        effects: &effects,
+        steps: m.case.map.steps,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    }
+    .fields(&outcomes, &status);
     summary.insert("points".into(), json!(points.len()));
     summary.insert("onsets".into(), json!(onsets));
     summary.insert("steps_per_point".into(), json!(m.case.map.steps));
+    summary.insert(
+        "failed_points".into(),
+        Value::Array(
+            failed
+                .iter()
+                .map(|p| json!({"triaxiality": p.triaxiality, "lode": p.lode, "reason": p.error}))
+                .collect(),
+        ),
+    );
     let value = Value::Object(summary);
     report::write_json(&out.join("summary.json"), &value)?;
     Ok(CaseOutcome {
-        file: file.to_path_buf(),
+        file: m.file.clone(),
         kind: Kind::Map,
         checks: outcomes,
         summary: value,
+        status,
     })
 }

@@ -13,6 +13,7 @@
 //! ```
 
 use std::any::Any;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -21,19 +22,20 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::build::{self, MaterialSpec};
-use super::{summary_head, AppError, CaseOutcome};
-use crate::case::check::At;
+use super::progress::Progress;
+use super::{AppError, CaseOutcome, RunOptions, RunStatus, SummaryHead};
+use crate::case::check::{validate_checks, Quantities, QuantityKind};
 use crate::case::material::TriggerKind;
 use crate::case::{
     self, build_checks, CaseError, Check, CheckConfig, DecohesionConfig, Kind, MaterialConfig,
     OutputConfig, TangentChoice,
 };
-use crate::checks::{self, CheckOutcome, Row, RunResults};
+use crate::checks::{self, CheckOutcome, Row};
 use crate::error::MaterialError;
 use crate::formulas;
 use crate::material::{Behaviour, BehaviourVisitor};
 use crate::mpm::{self, Scene, StudyResult};
-use crate::report::{self, Table};
+use crate::report;
 
 /// A `kind = "mpm"` case.
 #[derive(Debug, Clone, Deserialize)]
@@ -113,28 +115,25 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
             format!("{} is outside the allowed range {}", e.value, e.allowed),
         )
     })?;
-    let checks = build_checks(file, &case.check, &formulas::known)?;
-    for (i, c) in checks.iter().enumerate() {
-        if c.at != At::End {
-            return Err(CaseError::key(
-                file,
-                format!("check[{i}].at"),
-                "MPM checks read level fields or study scalars; leave `at` out",
-            ));
-        }
+    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    let n = case.scene.cell_sizes.len() * case.scene.velocities().len();
+    for (i, (cfg, c)) in case.check.iter().zip(&checks).enumerate() {
         if matches!(c.reference, case::Reference::Table { .. }) {
-            return Err(CaseError::key(
+            return Err(cfg.error(
                 file,
-                format!("check[{i}].csv"),
+                text,
+                i,
+                "csv",
                 "MPM checks take a `value` or a `formula`",
             ));
         }
         if let Some(l) = c.level {
-            let n = case.scene.cell_sizes.len() * case.scene.velocities().len();
             if l >= n as i64 || l < -(n as i64) {
-                return Err(CaseError::key(
+                return Err(cfg.error(
                     file,
-                    format!("check[{i}].level"),
+                    text,
+                    i,
+                    "level",
                     format!(
                         "{l} is outside the allowed range [{}, {}]",
                         -(n as i64),
@@ -144,6 +143,9 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
             }
         }
     }
+    validate_checks(file, text, &case.check, &checks, &quantities(), &|f, q| {
+        formulas::supports(&spec, f, q)
+    })?;
     Ok(PreparedMpm {
         file: file.to_path_buf(),
         case,
@@ -151,6 +153,50 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
         density,
         checks,
     })
+}
+
+/// The per-level fields of an MPM study (the `levels` entries of summary.json and the
+/// measures derived from them), which checks may read.
+pub const LEVEL_FIELDS: [&str; 22] = [
+    "cell_size",
+    "particles",
+    "steps",
+    "wall_seconds",
+    "final_free_surface_velocity",
+    "pullback_velocity",
+    "spall_strength",
+    "dissipated_plastic_per_area",
+    "dissipated_decohesion_per_area",
+    "energy_error",
+    "impact_velocity",
+    "effective_length",
+    "max_free_surface_velocity",
+    "dissipated_viscous_per_area",
+    "half_step_work_per_area",
+    "max_energy_error",
+    "interface_gap",
+    "substepped_updates",
+    "dissipated_plastic_localized_per_area",
+    "dissipated_per_area",
+    "plateau_free_surface_velocity",
+    "arrival_time",
+];
+
+/// What an MPM case produces, for its checks: level fields and the study scalars across
+/// levels (`spread_<field>`, `finest_change_<field>`). No `at`: a level's fields are its
+/// end state.
+pub fn quantities() -> Quantities {
+    let mut q = Quantities {
+        allowed_at: Some(&["end"]),
+        ..Default::default()
+    };
+    q.add(QuantityKind::LevelField, &LEVEL_FIELDS);
+    let study: Vec<String> = LEVEL_FIELDS
+        .iter()
+        .flat_map(|f| [format!("spread_{f}"), format!("finest_change_{f}")])
+        .collect();
+    q.add(QuantityKind::StudyScalar, &study);
+    q
 }
 
 /// Hands the concrete behaviour back as `Any`, so that the behaviour of each level (same type,
@@ -167,6 +213,7 @@ impl BehaviourVisitor for ToAny {
 struct RunStudy<'a> {
     m: &'a PreparedMpm,
     scene: &'a Scene,
+    deadline: Option<Instant>,
 }
 
 impl BehaviourVisitor for RunStudy<'_> {
@@ -180,7 +227,26 @@ impl BehaviourVisitor for RunStudy<'_> {
                 .map(|b| *b)
                 .map_err(|_| MaterialError::NonFinite("behaviour type of an MPM level"))
         };
-        mpm::run_study(scene, m.density, make, true).map_err(|e| AppError::Run {
+        let levels = scene.cell_sizes.len() * scene.velocities().len();
+        let progress = Progress::new(1000 * levels as u64, "MPM levels");
+        let deadline = self.deadline;
+        let result = mpm::run_study_observed(scene, m.density, make, &mut |p| {
+            progress.set_message(&format!(
+                "level {}/{}: v = {} m/s, h = {:e} m",
+                p.level + 1,
+                p.levels,
+                p.impact_velocity,
+                p.cell_size
+            ));
+            progress.set(1000 * p.level as u64 + (1000.0 * p.fraction) as u64);
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        progress.finish();
+        result.map_err(|e| AppError::Run {
             file: m.file.clone(),
             message: e.to_string(),
         })
@@ -192,10 +258,16 @@ fn level_spec(m: &PreparedMpm, scene: &Scene, h: f64) -> MaterialSpec {
         .with_decohesion_geometry(scene.effective_length(h), Some(Vector3::x()))
 }
 
-/// Runs the study for `scene` (the case's own, or a refined one for `voidlab cost`).
-pub fn simulate(m: &PreparedMpm, scene: &Scene) -> Result<StudyResult, AppError> {
+/// Runs the study for `scene` (the case's own, or a refined one for `voidlab cost`); the
+/// levels stop at `deadline`, if any. A level that fails ends the study, and the result
+/// keeps the levels before it ([`StudyResult::incomplete`]).
+pub fn simulate(
+    m: &PreparedMpm,
+    scene: &Scene,
+    deadline: Option<Instant>,
+) -> Result<StudyResult, AppError> {
     let h0 = scene.cell_sizes.first().copied().unwrap_or(1e-3);
-    build::dispatch(&level_spec(m, scene, h0), RunStudy { m, scene })
+    build::dispatch(&level_spec(m, scene, h0), RunStudy { m, scene, deadline })
         .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?
 }
 
@@ -279,19 +351,7 @@ pub fn study_scalars(rows: &[Row]) -> Row {
 pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<CheckOutcome> {
     let f =
         |name: &str, quantity: &str, row: &Row| formulas::evaluate(&m.spec, name, quantity, row);
-    let one = |c: &Check, row: &Row| {
-        let mut history = Table::new(&row.keys().collect::<Vec<_>>());
-        history.push(row.values().copied().collect());
-        checks::evaluate(
-            c,
-            &RunResults {
-                history,
-                onset: None,
-                scalars: Row::new(),
-            },
-            &f,
-        )
-    };
+    let one = |c: &Check, row: &Row| checks::evaluate_row(c, row, &f);
     m.checks
         .iter()
         .map(|c| {
@@ -329,27 +389,38 @@ pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<Chec
         .collect()
 }
 
-/// Runs an MPM case end to end.
-pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError> {
+/// Runs a validated MPM case, writing its results into `out`. A level that fails ends the
+/// study: the levels before it are written, and the run is incomplete (exit 2).
+pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<CaseOutcome, AppError> {
     let start = Instant::now();
-    let m = prepare(file, text)?;
-    let result = simulate(&m, &m.case.scene)?;
+    let result = simulate(m, &m.case.scene, options.deadline(start))?;
+    let status = match &result.incomplete {
+        None => RunStatus::Complete,
+        Some(e) => RunStatus::Incomplete {
+            reason: format!(
+                "level {} of {}: {e}",
+                result.levels.len() + 1,
+                m.case.scene.cell_sizes.len() * m.case.scene.velocities().len()
+            ),
+            last_converged_time: None,
+        },
+    };
     let levels = mpm::output::write_outputs(out, &result)?;
     let rows = level_rows(&result);
     let scalars = study_scalars(&rows);
-    let outcomes = evaluate_checks(&m, &rows, &scalars);
+    let outcomes = status.gate(evaluate_checks(m, &rows, &scalars));
     let mut effects: Vec<String> = result.effects.iter().map(|s| s.to_string()).collect();
     effects.push("plots".into());
     let steps: usize = result.levels.iter().map(|l| l.steps).sum();
-    let mut summary = summary_head(
-        &m.file,
-        Kind::Mpm,
-        &m.case.title,
-        &effects,
+    let mut summary = SummaryHead {
+        file: &m.file,
+        kind: Kind::Mpm,
+        title: &m.case.title,
+        effects: &effects,
         steps,
-        start.elapsed().as_secs_f64(),
-        &outcomes,
-    );
+        wall_seconds: start.elapsed().as_secs_f64(),
+    }
+    .fields(&outcomes, &status);
     summary.insert("levels".into(), levels);
     summary.insert(
         "study".into(),
@@ -363,9 +434,10 @@ pub fn run(file: &Path, text: &str, out: &Path) -> Result<CaseOutcome, AppError>
     let value = Value::Object(summary);
     report::write_json(&out.join("summary.json"), &value)?;
     Ok(CaseOutcome {
-        file: file.to_path_buf(),
+        file: m.file.clone(),
         kind: Kind::Mpm,
         checks: outcomes,
         summary: value,
+        status,
     })
 }

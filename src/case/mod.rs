@@ -15,7 +15,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use check::{build_checks, At, Check, CheckConfig, Compare, Reference};
+pub use check::{
+    build_checks, At, Check, CheckConfig, CheckGroup, Compare, Quantities, QuantityKind, Reference,
+};
 pub use material::{BifurcationConfig, DecohesionConfig, MaterialConfig, TangentChoice};
 pub use path::PathConfig;
 
@@ -26,6 +28,8 @@ pub struct CaseError {
     pub file: PathBuf,
     /// The key concerned (dotted path), if one is.
     pub key: Option<String>,
+    /// The 1-based line of the case file the error points at, when it is known.
+    pub line: Option<usize>,
     /// What is wrong and what is allowed.
     pub message: String,
 }
@@ -36,14 +40,22 @@ impl CaseError {
         Self {
             file: file.to_path_buf(),
             key: Some(key.into()),
+            line: None,
             message: message.into(),
         }
+    }
+
+    /// The same error, pointing at `line` (1-based) when it is known.
+    pub fn at_line(mut self, line: Option<usize>) -> Self {
+        self.line = line.or(self.line);
+        self
     }
     /// An error about the whole file.
     pub fn file(file: &Path, message: impl Into<String>) -> Self {
         Self {
             file: file.to_path_buf(),
             key: None,
+            line: None,
             message: message.into(),
         }
     }
@@ -51,9 +63,13 @@ impl CaseError {
 
 impl fmt::Display for CaseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
         match &self.key {
-            Some(k) => write!(f, "{}: key `{}`: {}", self.file.display(), k, self.message),
-            None => write!(f, "{}: {}", self.file.display(), self.message),
+            Some(k) => write!(f, ": key `{}`: {}", k, self.message),
+            None => write!(f, ": {}", self.message),
         }
     }
 }
@@ -129,6 +145,27 @@ fn default_true() -> bool {
     true
 }
 
+/// `[output]` of a point case (optional).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointOutputConfig {
+    /// Write PNG/SVG plots (default true). Plotting is an effect: off, it costs nothing.
+    #[serde(default = "default_true")]
+    pub plots: bool,
+    /// Write every N-th step to history.csv, plus the first, the last and every event
+    /// (first yield, the step of the onset, failure); checks and plots still see every step.
+    pub history_every: Option<usize>,
+}
+
+impl Default for PointOutputConfig {
+    fn default() -> Self {
+        Self {
+            plots: true,
+            history_every: None,
+        }
+    }
+}
+
 /// A `kind = "point"` case: one material point along a loading path.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -151,7 +188,7 @@ pub struct PointCase {
     pub solver: SolverConfig,
     /// Output options.
     #[serde(default)]
-    pub output: OutputConfig,
+    pub output: PointOutputConfig,
     /// Checks against references.
     #[serde(default)]
     pub check: Vec<CheckConfig>,
@@ -207,14 +244,15 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Re
             .nth(1)
             .filter(|_| msg.starts_with("unknown field") || msg.starts_with("missing field"))
             .map(str::to_string);
-        let detail = format!("{msg} (line {line})\n{e}");
-        match (field, table) {
+        let detail = format!("{msg}\n{e}");
+        let error = match (field, table) {
             (Some(k), Some(t)) if msg.starts_with("unknown field") => {
                 CaseError::key(file, format!("{t}.{k}"), detail)
             }
             (Some(k), _) => CaseError::key(file, k, detail),
             (None, _) => CaseError::file(file, format!("invalid TOML: {detail}")),
-        }
+        };
+        error.at_line(e.span().map(|_| line))
     })
 }
 

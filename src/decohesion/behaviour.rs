@@ -651,6 +651,14 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             .map_or(self.bulk.failed(&state.bulk), |c| c.separated)
     }
 
+    fn failure(&self, state: &Self::State) -> Option<&'static str> {
+        // once a crack has started, the bulk is frozen elastic and cannot fail
+        match state.crack {
+            None => self.bulk.failure(&state.bulk),
+            Some(_) => None,
+        }
+    }
+
     fn stored_energy(&self, state: &Self::State) -> f64 {
         match state.crack {
             None => self.bulk.stored_energy(&state.bulk),

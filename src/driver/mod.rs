@@ -12,5 +12,6 @@ pub use mixed::{solve_step, SolverSettings, StepFailure};
 pub use path::{Control, LoadingPath, Target};
 pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, StepProbe};
 pub use run::{
-    run_path, run_path_observed, Onset, PointRecord, PointRun, RunError, ONSET_TIME_TOLERANCE,
+    run_path, run_path_observed, FailureEvent, Onset, PointRecord, PointRun, RunEnd, RunError,
+    ONSET_TIME_TOLERANCE,
 };

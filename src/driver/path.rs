@@ -63,18 +63,22 @@ impl LoadingPath {
 
     /// The step end times, in order (the start time excluded).
     pub fn step_times(&self) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.total_steps());
-        for (k, &n) in self.steps.iter().enumerate() {
+        self.step_times_iter().collect()
+    }
+
+    /// The end times of every step, in order, without storing them (a run's memory must not
+    /// grow with its step count).
+    pub fn step_times_iter(&self) -> impl Iterator<Item = f64> + '_ {
+        self.steps.iter().enumerate().flat_map(move |(k, &n)| {
             let (a, b) = (self.times[k], self.times[k + 1]);
-            for i in 1..=n {
-                out.push(if i == n {
+            (1..=n).map(move |i| {
+                if i == n {
                     b
                 } else {
                     a + (b - a) * i as f64 / n as f64
-                });
-            }
-        }
-        out
+                }
+            })
+        })
     }
 
     fn interpolate(&self, values: &[f64], t: f64) -> f64 {

@@ -13,6 +13,7 @@ use super::probe::StepProbe;
 use crate::error::MaterialError;
 use crate::material::{Behaviour, CrackObservables};
 use crate::tensor::Mandel;
+use std::ops::ControlFlow;
 
 /// The relative width in step time to which an onset is located.
 ///
@@ -43,8 +44,12 @@ pub struct PointRecord<S, P> {
     pub sample: P,
     /// Crack observables of a decohesion behaviour.
     pub crack: Option<CrackObservables>,
-    /// The point carries no stress any more.
+    /// The point carries no stress any more (failed bulk or fully separated crack).
     pub failed: bool,
+    /// The behaviour's reason if the point failed as a material (the run ends here).
+    pub failure: Option<&'static str>,
+    /// The onset was located inside the step that ends at this record.
+    pub onset_in_step: bool,
 }
 
 /// An onset located inside a step.
@@ -58,20 +63,70 @@ pub struct Onset<S, P> {
     pub time_bracket: f64,
 }
 
-/// A finished run.
+/// A material failure that ended a run: the point reached its failure state (GTN: f reached
+/// f_F, the voids coalesced) and carries no stress any more, so nothing after it is physics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailureEvent {
+    /// Step (1-based, as in the history) at whose end the point had failed.
+    pub step: usize,
+    /// Its time.
+    pub time: f64,
+    /// Total strain at failure (Mandel).
+    pub strain: Mandel,
+    /// The behaviour's reason.
+    pub reason: &'static str,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    /// The path was followed to its end (or to the onset, with `stop_at_onset`).
+    Completed,
+    /// The material point failed; the last record is the failed state.
+    MaterialFailure(FailureEvent),
+    /// The observer asked the run to stop (a time limit); the last record is the last step.
+    Stopped,
+    /// A step did not converge after all its cuts; the last record is the last converged step.
+    Incomplete(RunError),
+}
+
+/// A run, finished or not. The records themselves went to the observer as they were made;
+/// the run keeps only the last one and the onset, so its memory does not grow with the steps.
 #[derive(Debug, Clone)]
 pub struct PointRun<S, P> {
-    /// One record per step, the initial state first.
-    pub records: Vec<PointRecord<S, P>>,
+    /// The last converged record (the initial state if no step converged).
+    pub last: PointRecord<S, P>,
+    /// Records handed to the observer (steps + 1).
+    pub records: usize,
     /// The first onset (sign change of the probe indicator), if any.
     pub onset: Option<Onset<S, P>>,
+    /// Why the run ended.
+    pub end: RunEnd,
     /// Sub-steps taken beyond the requested steps (step cuts).
     pub extra_substeps: usize,
     /// Total Newton iterations.
     pub iterations: usize,
 }
 
-/// A run that could not finish.
+impl<S, P> PointRun<S, P> {
+    /// The run if it did not stop on a numerical failure, else that failure.
+    pub fn into_result(self) -> Result<Self, RunError> {
+        match self.end {
+            RunEnd::Incomplete(e) => Err(e),
+            _ => Ok(self),
+        }
+    }
+
+    /// The failure event, if the material failed.
+    pub fn failure(&self) -> Option<&FailureEvent> {
+        match &self.end {
+            RunEnd::MaterialFailure(f) => Some(f),
+            _ => None,
+        }
+    }
+}
+
+/// A step that could not be completed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunError {
     /// Step (1-based) that failed.
@@ -82,6 +137,8 @@ pub struct RunError {
     pub failure: StepFailure,
     /// How many times the step was halved before giving up.
     pub cuts: usize,
+    /// The time the run had reached: the end of the last converged (sub-)step.
+    pub last_converged_time: f64,
 }
 
 impl std::fmt::Display for RunError {
@@ -206,15 +263,19 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
             sample,
             crack: b.crack_observables(&cur.state),
             failed: b.failed(&cur.state),
+            failure: b.failure(&cur.state),
+            onset_in_step: false,
             state: P::TRACKS_ONSET.then(|| cur.state.clone()),
         }
     }
 }
 
-/// A callback that sees each record of a run as soon as it is final.
-pub type RecordObserver<'a, S, P> = dyn FnMut(&PointRecord<S, P>) + 'a;
+/// A callback that sees each record of a run as soon as it is final; `Break` ends the run
+/// after that record ([`RunEnd::Stopped`]).
+pub type RecordObserver<'a, S, P> = dyn FnMut(&PointRecord<S, P>) -> ControlFlow<()> + 'a;
 
-/// Integrates `behaviour` along `path`, sampling every step with `probe`.
+/// Integrates `behaviour` along `path`, sampling every step with `probe`, without looking at
+/// the records (they are dropped as they are made; see [`run_path_observed`]).
 ///
 /// `initial_sample` is the probe's value for the virgin state (the first history row).
 pub fn run_path<B: Behaviour, P: StepProbe<B>>(
@@ -223,19 +284,21 @@ pub fn run_path<B: Behaviour, P: StepProbe<B>>(
     settings: &SolverSettings,
     probe: &P,
     initial_sample: P::Sample,
-) -> Result<PointRun<B::State, P::Sample>, RunError> {
+) -> PointRun<B::State, P::Sample> {
     run_path_observed(
         behaviour,
         path,
         settings,
         probe,
         initial_sample,
-        &mut |_| {},
+        &mut |_| ControlFlow::Continue(()),
     )
 }
 
-/// [`run_path`] that also hands every record to `observe` as soon as it is final, in order
-/// (the initial record first), so that output can be produced while the run goes on.
+/// [`run_path`] that hands every record to `observe` as soon as it is final, in order (the
+/// initial record first), so that output is produced while the run goes on and nothing is
+/// kept. The run ends early when the material fails (the failed record is the last one), when
+/// a step does not converge after all its cuts, or when `observe` breaks.
 pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
     behaviour: &B,
     path: &LoadingPath,
@@ -243,7 +306,7 @@ pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
     probe: &P,
     initial_sample: P::Sample,
     observe: &mut RecordObserver<'_, B::State, P::Sample>,
-) -> Result<PointRun<B::State, P::Sample>, RunError> {
+) -> PointRun<B::State, P::Sample> {
     let ctx = Ctx {
         behaviour,
         path,
@@ -259,56 +322,80 @@ pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
         rate_slope: Mandel::zeros(),
         last_dt: 0.0,
     };
-    let times = path.step_times();
-    let mut records = Vec::with_capacity(times.len() + 1);
-    records.push(ctx.record(&cur, initial_sample));
-    observe(&records[0]);
+    let mut last = ctx.record(&cur, initial_sample);
+    let mut records = 1;
+    let mut end = match observe(&last) {
+        ControlFlow::Break(()) => Some(RunEnd::Stopped),
+        ControlFlow::Continue(()) => None,
+    };
     let mut onset = None;
     let mut stats = (0usize, 0usize);
-    for (k, &t) in times.iter().enumerate() {
+    let mut step_times = path.step_times_iter().enumerate();
+    while end.is_none() {
+        let Some((k, t)) = step_times.next() else {
+            break;
+        };
         // The start of the step is rebuilt from its record only if an onset must be located.
         let rate_n = cur.rate;
-        let sample = ctx
-            .advance(&mut cur, t, 0, &mut stats)
-            .map_err(|(failure, cuts)| RunError {
-                step: k + 1,
-                time: t,
-                failure,
-                cuts,
-            })?;
+        let sample = match ctx.advance(&mut cur, t, 0, &mut stats) {
+            Ok(s) => s,
+            Err((failure, cuts)) => {
+                end = Some(RunEnd::Incomplete(RunError {
+                    step: k + 1,
+                    time: t,
+                    failure,
+                    cuts,
+                    last_converged_time: last.time,
+                }));
+                break;
+            }
+        };
+        let mut onset_in_step = false;
         if onset.is_none() {
-            let previous = P::indicator(&records.last().expect("initial record").sample);
-            if let (Some(g0), Some(g1)) = (previous, P::indicator(&sample)) {
+            if let (Some(g0), Some(g1)) = (P::indicator(&last.sample), P::indicator(&sample)) {
                 if g0 > 0.0 && g1 <= 0.0 {
-                    let r = records.last().expect("initial record");
                     let start = Cursor {
-                        time: r.time,
-                        strain: r.strain,
-                        state: r
+                        time: last.time,
+                        strain: last.strain,
+                        state: last
                             .state
                             .clone()
                             .expect("records keep their state when the probe tracks an onset"),
-                        ledger: r.ledger,
+                        ledger: last.ledger,
                         rate: rate_n,
                         rate_slope: Mandel::zeros(),
                         last_dt: 0.0,
                     };
                     onset = Some(locate_onset(&ctx, &start, t, g0, g1, k + 1, &mut stats));
+                    onset_in_step = true;
                 }
             }
         }
-        records.push(ctx.record(&cur, sample));
-        observe(records.last().expect("just pushed"));
-        if settings.stop_at_onset && onset.is_some() {
+        last = ctx.record(&cur, sample);
+        last.onset_in_step = onset_in_step;
+        records += 1;
+        let stop = observe(&last).is_break();
+        if let Some(reason) = last.failure {
+            end = Some(RunEnd::MaterialFailure(FailureEvent {
+                step: k + 1,
+                time: cur.time,
+                strain: cur.strain,
+                reason,
+            }));
+        } else if stop {
+            end = Some(RunEnd::Stopped);
+        } else if settings.stop_at_onset && onset.is_some() {
             break;
         }
     }
-    Ok(PointRun {
+    PointRun {
+        last,
         records,
         onset,
+        end: end.unwrap_or(RunEnd::Completed),
         extra_substeps: stats.0,
         iterations: stats.1,
-    })
+    }
 }
 
 /// Illinois regula falsi on the step fraction for the zero of the probe indicator.
@@ -416,9 +503,10 @@ mod tests {
     #[test]
     fn run_path_works() {
         let b = Elastic::new(IsotropicElasticity::new(200e9, 0.25).unwrap());
-        let run = run_path(&b, &uniaxial(4), &SolverSettings::default(), &NoProbe, ()).unwrap();
-        assert_eq!(run.records.len(), 5);
-        let last = run.records.last().unwrap();
+        let run = run_path(&b, &uniaxial(4), &SolverSettings::default(), &NoProbe, ());
+        assert_eq!(run.records, 5);
+        assert_eq!(run.end, RunEnd::Completed);
+        let last = &run.last;
         assert_relative_eq!(last.stress[0], 400e6, max_relative = 1e-10);
         assert_relative_eq!(last.strain[1], -0.5e-3, max_relative = 1e-10);
         assert_relative_eq!(
@@ -454,13 +542,33 @@ mod tests {
             &SolverSettings::default(),
             &NoProbe,
             (),
-            &mut |r| seen.push((r.time, r.stress[0])),
-        )
-        .unwrap();
+            &mut |r| {
+                seen.push((r.time, r.stress[0]));
+                ControlFlow::Continue(())
+            },
+        );
         // every record, in order, with its final values
-        let kept: Vec<(f64, f64)> = run.records.iter().map(|r| (r.time, r.stress[0])).collect();
-        assert_eq!(seen, kept);
         assert_eq!(seen.len(), 5);
+        assert!(seen.windows(2).all(|w| w[0].0 < w[1].0));
+        assert_eq!(*seen.last().unwrap(), (run.last.time, run.last.stress[0]));
+        // an observer that breaks ends the run after that record
+        let mut n = 0;
+        let run = run_path_observed(
+            &b,
+            &uniaxial(4),
+            &SolverSettings::default(),
+            &NoProbe,
+            (),
+            &mut |_| {
+                n += 1;
+                if n == 3 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
+        );
+        assert_eq!((run.records, run.end), (3, RunEnd::Stopped));
     }
 
     #[test]
@@ -472,8 +580,7 @@ mod tests {
             &SolverSettings::default(),
             &Threshold(123e6),
             1.0,
-        )
-        .unwrap();
+        );
         let onset = run.onset.expect("onset inside step 1");
         assert_eq!(onset.step, 1);
         assert_relative_eq!(onset.record.stress[0], 123e6, max_relative = 1e-8);
@@ -495,9 +602,11 @@ mod tests {
             &NoProbe,
             (),
         )
+        .into_result()
         .unwrap_err();
         assert_eq!(e.step, 1);
         assert_eq!(e.cuts, 2);
+        assert_eq!(e.last_converged_time, 0.0);
         assert!(e.to_string().contains("step 1"));
     }
 }

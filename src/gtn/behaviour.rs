@@ -484,6 +484,13 @@ where
         state.failed
     }
 
+    fn failure(&self, state: &GtnState) -> Option<&'static str> {
+        state.failed.then_some(
+            "the point failed: f* reached 0.985 f_u (the voids coalesced) or the softening \
+             matrix lost its strength, so it carries no stress",
+        )
+    }
+
     fn effects(&self) -> Vec<&'static str> {
         let mut e = Vec::new();
         if C::ACTIVE {

@@ -33,7 +33,9 @@ pub mod study;
 pub use scene::Scene;
 pub use shape::ShapeFunction;
 pub use step::Simulation;
-pub use study::{run_level, run_study, LevelResult, StudyResult};
+pub use study::{
+    run_level, run_study, run_study_observed, LevelResult, StudyProgress, StudyResult,
+};
 
 use std::fmt;
 
@@ -88,6 +90,13 @@ pub enum MpmError {
         /// The stretch F11.
         stretch: f64,
     },
+    /// The run was stopped from outside (a time limit).
+    Stopped {
+        /// Cell size of the level (m).
+        cell_size: f64,
+        /// Time reached (s).
+        time: f64,
+    },
     /// A NaN or infinity appeared.
     NonFinite {
         /// Cell size of the level (m).
@@ -119,6 +128,9 @@ impl fmt::Display for MpmError {
                 f,
                 "cell size {cell_size:e} m, t = {time:e} s: particle {particle} has stretch F11 = {stretch:e} (inverted); the impact is too strong for a small-strain kernel or `cfl` too large"
             ),
+            MpmError::Stopped { cell_size, time } => {
+                write!(f, "cell size {cell_size:e} m: stopped at t = {time:e} s")
+            }
             MpmError::NonFinite { cell_size, time, what } => {
                 write!(f, "cell size {cell_size:e} m, t = {time:e} s: non-finite {what}")
             }

@@ -282,12 +282,9 @@ mod tests {
         "#,
         )
         .unwrap();
-        run_study(
-            &s,
-            7850.0,
-            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
-            false,
-        )
+        run_study(&s, 7850.0, |_| {
+            Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?))
+        })
         .unwrap()
     }
 

@@ -3,10 +3,8 @@
 //! The behaviour is built per level by `make_behaviour(h)` because decohesion needs
 //! `L_e = h/n_p` (theory D.1); every level is an independent run from the same scene.
 
-use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::time::Instant;
-
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::body::{FLYER, TARGET};
 use super::energy::EnergyLedger;
@@ -90,8 +88,26 @@ pub struct StudyResult {
     pub wave_speed: f64,
     /// Active effects of the behaviour (from the finest level's behaviour).
     pub effects: Vec<&'static str>,
-    /// One entry per (velocity, cell size), velocity outer, cell sizes in scene order.
+    /// One entry per (velocity, cell size), velocity outer, cell sizes in scene order; only
+    /// the levels that finished, if the study is incomplete.
     pub levels: Vec<LevelResult>,
+    /// Why the study stopped before its last level, if it did (the levels before are kept).
+    pub incomplete: Option<MpmError>,
+}
+
+/// Where a study is, for a progress display or a time limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StudyProgress {
+    /// Index of the running level.
+    pub level: usize,
+    /// Number of levels.
+    pub levels: usize,
+    /// Fraction of the running level's end time reached.
+    pub fraction: f64,
+    /// Impact velocity of the running level (m/s).
+    pub impact_velocity: f64,
+    /// Cell size of the running level (m).
+    pub cell_size: f64,
 }
 
 /// Plastic dissipation per area of the damage band of a final state.
@@ -117,14 +133,15 @@ pub fn localized_plastic_dissipation(profile: &Profile, initial_porosity: f64) -
         .sum()
 }
 
-/// Runs one level to `end_time`; `progress(t/t_end)` is called now and then.
+/// Runs one level to `end_time`; `progress(t/t_end)` is called now and then, and a `Break`
+/// stops the level ([`MpmError::Stopped`]).
 pub fn run_level<B: Behaviour>(
     scene: &Scene,
     density: f64,
     behaviour: &B,
     impact_velocity: f64,
     cell_size: f64,
-    progress: &dyn Fn(f64),
+    progress: &mut dyn FnMut(f64) -> ControlFlow<()>,
 ) -> Result<LevelResult, MpmError> {
     let start = Instant::now();
     let mut sim = Simulation::new(behaviour, density, scene, impact_velocity, cell_size)?;
@@ -137,7 +154,12 @@ pub fn run_level<B: Behaviour>(
         record.push((sim.time, sim.free_surface_velocity()));
         if sim.steps % LEDGER_INTERVAL == 0 {
             max_error = max_error.max(sim.ledger().error());
-            progress(sim.time / end);
+            if progress(sim.time / end).is_break() {
+                return Err(MpmError::Stopped {
+                    cell_size,
+                    time: sim.time,
+                });
+            }
         }
     }
     let ledger = sim.ledger();
@@ -185,17 +207,38 @@ pub fn run_level<B: Behaviour>(
     })
 }
 
-/// Runs every level of `scene`, building the behaviour of each from its cell size.
+/// Runs every level of `scene`, building the behaviour of each from its cell size; a level
+/// that fails is an error.
 ///
 /// ```text
 /// for v in velocities, for h in cell_sizes:  B = make_behaviour(h)  (L_e = h/n_p),  run_level
 /// ```
-/// The progress bar (levels × time) is drawn only if `show_progress` and stderr is a terminal.
 pub fn run_study<B, F>(
     scene: &Scene,
     density: f64,
     make_behaviour: F,
-    show_progress: bool,
+) -> Result<StudyResult, MpmError>
+where
+    B: Behaviour,
+    F: Fn(f64) -> Result<B, MaterialError>,
+{
+    let r = run_study_observed(scene, density, make_behaviour, &mut |_| {
+        ControlFlow::Continue(())
+    })?;
+    match r.incomplete {
+        Some(e) => Err(e),
+        None => Ok(r),
+    }
+}
+
+/// [`run_study`] that reports its progress to `observe` (a `Break` stops it) and keeps the
+/// finished levels when a level fails or is stopped ([`StudyResult::incomplete`]). Errors
+/// that come before any level runs (the scene, the behaviour) are still errors.
+pub fn run_study_observed<B, F>(
+    scene: &Scene,
+    density: f64,
+    make_behaviour: F,
+    observe: &mut dyn FnMut(&StudyProgress) -> ControlFlow<()>,
 ) -> Result<StudyResult, MpmError>
 where
     B: Behaviour,
@@ -204,20 +247,11 @@ where
     scene.validate()?;
     let velocities = scene.velocities();
     let total = velocities.len() * scene.cell_sizes.len();
-    let bar = if show_progress && std::io::stderr().is_terminal() {
-        let bar =
-            ProgressBar::with_draw_target(Some(1000 * total as u64), ProgressDrawTarget::stderr());
-        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})") {
-            bar.set_style(style);
-        }
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
     let mut levels = Vec::with_capacity(total);
     let mut effects = Vec::new();
     let mut wave_speed = f64::NAN;
-    for &v in &velocities {
+    let mut incomplete = None;
+    'study: for &v in &velocities {
         for &h in &scene.cell_sizes {
             let behaviour = make_behaviour(h).map_err(|error| MpmError::Material {
                 cell_size: h,
@@ -227,19 +261,32 @@ where
             })?;
             effects = behaviour.effects();
             wave_speed = behaviour.elasticity().longitudinal_wave_speed(density);
-            let done = levels.len() as u64;
-            bar.set_message(format!("v = {v} m/s, h = {h:e} m"));
-            let tick = |fraction: f64| bar.set_position(1000 * done + (1000.0 * fraction) as u64);
-            levels.push(run_level(scene, density, &behaviour, v, h, &tick)?);
+            let level = levels.len();
+            let mut tick = |fraction: f64| {
+                observe(&StudyProgress {
+                    level,
+                    levels: total,
+                    fraction,
+                    impact_velocity: v,
+                    cell_size: h,
+                })
+            };
+            match run_level(scene, density, &behaviour, v, h, &mut tick) {
+                Ok(l) => levels.push(l),
+                Err(e) => {
+                    incomplete = Some(e);
+                    break 'study;
+                }
+            }
         }
     }
-    bar.finish_and_clear();
     Ok(StudyResult {
         scene: scene.clone(),
         density,
         wave_speed,
         effects,
         levels,
+        incomplete,
     })
 }
 
@@ -284,12 +331,9 @@ mod tests {
     #[test]
     fn run_study_works() {
         let s = scene(SCENE);
-        let r = run_study(
-            &s,
-            7850.0,
-            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
-            false,
-        )
+        let r = run_study(&s, 7850.0, |_| {
+            Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?))
+        })
         .unwrap();
         assert_eq!(r.levels.len(), 4);
         assert_eq!(r.levels[3].impact_velocity, 100.0);
@@ -307,21 +351,15 @@ mod tests {
     #[test]
     fn run_study_handles_errors() {
         let s = scene(&SCENE.replace("cfl = 0.5", "cfl = 2"));
-        let e = run_study(
-            &s,
-            7850.0,
-            |_| Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?)),
-            false,
-        )
+        let e = run_study(&s, 7850.0, |_| {
+            Ok(Elastic::new(IsotropicElasticity::new(207e9, 0.3)?))
+        })
         .unwrap_err();
         assert!(e.to_string().contains("cfl"), "{e}");
         let s = scene(SCENE);
-        let e = run_study(
-            &s,
-            7850.0,
-            |_| Ok(Elastic::new(IsotropicElasticity::new(-1.0, 0.3)?)),
-            false,
-        )
+        let e = run_study(&s, 7850.0, |_| {
+            Ok(Elastic::new(IsotropicElasticity::new(-1.0, 0.3)?))
+        })
         .unwrap_err();
         assert!(e.to_string().contains("young"), "{e}");
     }

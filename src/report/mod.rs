@@ -1,9 +1,12 @@
 //! Outputs: atomic files, CSV tables, JSON summaries and plots (PNG and SVG).
 //!
-//! Every file is written to a temporary sibling and renamed into place, so an interrupted or
-//! failed run never leaves a half-written result. Runs compute everything in memory first and
-//! write only once they have finished.
+//! A run writes its results into a staging folder beside its output folder and swaps it in
+//! whole at the end ([`StagedDir`]); single files elsewhere are written to a temporary sibling
+//! and renamed into place ([`atomic_write`]). So an interrupted or failed run never leaves a
+//! half-written result, and a reused output folder never mixes two runs. On SIGINT or SIGTERM
+//! the staging folders and temporary files are removed ([`install_interrupt_cleanup`]).
 
+pub mod decimate;
 pub mod plot;
 
 use rayon::prelude::*;
@@ -35,6 +38,184 @@ impl ReportError {
         Self {
             path: path.to_path_buf(),
             message: err.to_string(),
+        }
+    }
+}
+
+/// Paths to remove if the process is interrupted: staging folders and temporary files of
+/// results being written. [`install_interrupt_cleanup`] removes them on SIGINT or SIGTERM.
+static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Set once an interrupt is being handled: no writer may create a folder any more (it
+/// would recreate a staging folder the handler just removed).
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Registers `path` for removal on interrupt until the returned guard is dropped.
+#[derive(Debug)]
+struct InProgress(PathBuf);
+
+impl InProgress {
+    fn new(path: &Path) -> Self {
+        if let Ok(mut v) = IN_PROGRESS.lock() {
+            v.push(path.to_path_buf());
+        }
+        Self(path.to_path_buf())
+    }
+}
+
+impl Drop for InProgress {
+    fn drop(&mut self) {
+        if let Ok(mut v) = IN_PROGRESS.lock() {
+            if let Some(i) = v.iter().rposition(|p| *p == self.0) {
+                v.swap_remove(i);
+            }
+        }
+    }
+}
+
+/// Removes everything registered as in progress (staging folders, temporary files).
+fn remove_in_progress() {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    // A writer holding the lock is only pushing or popping a path; waiting for it is brief.
+    let paths = match IN_PROGRESS.lock() {
+        Ok(v) => v.clone(),
+        Err(p) => p.into_inner().clone(),
+    };
+    for p in paths {
+        if p.is_dir() {
+            let _ = fs::remove_dir_all(&p);
+        } else {
+            let _ = fs::remove_file(&p);
+        }
+    }
+}
+
+/// On SIGINT or SIGTERM, removes the staging folders and temporary files of the results
+/// being written and exits with 128 + the signal number (130 or 143), as shells expect.
+/// Results already in place are untouched. Call once, from the binary.
+pub fn install_interrupt_cleanup() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])?;
+    std::thread::Builder::new()
+        .name("interrupt-cleanup".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                remove_in_progress();
+                std::process::exit(128 + sig);
+            }
+        })?;
+    Ok(())
+}
+
+/// Creates `dir` and its parents, unless an interrupt is being handled.
+pub fn ensure_dir(dir: &Path) -> Result<(), ReportError> {
+    if dir.as_os_str().is_empty() || dir.is_dir() {
+        return Ok(());
+    }
+    if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(ReportError::at(dir, "interrupted"));
+    }
+    fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))
+}
+
+/// Files that mark a folder as one voidlab wrote (a run's or a cost study's results).
+const RESULT_MARKERS: [&str; 2] = ["summary.json", "cost.json"];
+
+/// A result folder written under a staging name beside its destination and swapped in
+/// whole by [`Self::commit`].
+///
+/// Creating it tests that the destination can be written, before any work. Until the
+/// commit, the destination keeps its previous content; dropped uncommitted (bad input, a
+/// failed write, a panic), the staging folder is removed; on SIGINT or SIGTERM, the
+/// interrupt handler removes it. A destination that exists but does not hold voidlab
+/// results (and is not empty) is never replaced.
+#[derive(Debug)]
+pub struct StagedDir {
+    staging: PathBuf,
+    dest: PathBuf,
+    guard: Option<InProgress>,
+}
+
+impl StagedDir {
+    /// Creates the staging folder of `dest`.
+    pub fn create(dest: &Path) -> Result<Self, ReportError> {
+        if dest.exists() {
+            if !dest.is_dir() {
+                return Err(ReportError::at(
+                    dest,
+                    "exists and is not a folder; choose another --out",
+                ));
+            }
+            let entries = fs::read_dir(dest).map_err(|e| ReportError::at(dest, e))?;
+            let names: Vec<String> = entries
+                .filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect();
+            if !names.is_empty() && !RESULT_MARKERS.iter().any(|m| names.iter().any(|n| n == m)) {
+                return Err(ReportError::at(
+                    dest,
+                    "exists and does not hold voidlab results (no summary.json or cost.json); \
+                     refusing to replace it, choose another --out",
+                ));
+            }
+        }
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| ReportError::at(dest, "is not a folder name"))?;
+        let parent = dest.parent().unwrap_or(Path::new(""));
+        ensure_dir(parent)?;
+        let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
+        if staging.exists() {
+            fs::remove_dir_all(&staging).map_err(|e| ReportError::at(&staging, e))?;
+        }
+        let guard = InProgress::new(&staging);
+        fs::create_dir(&staging)
+            .map_err(|e| ReportError::at(dest, format!("cannot be written: {e}")))?;
+        Ok(Self {
+            staging,
+            dest: dest.to_path_buf(),
+            guard: Some(guard),
+        })
+    }
+
+    /// The folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Replaces the destination with the staging folder.
+    pub fn commit(mut self) -> Result<(), ReportError> {
+        let old = self.dest.with_file_name(format!(
+            ".{}.old-{}",
+            self.dest
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            std::process::id()
+        ));
+        let had_old = self.dest.exists();
+        if had_old {
+            fs::rename(&self.dest, &old).map_err(|e| ReportError::at(&self.dest, e))?;
+        }
+        if let Err(e) = fs::rename(&self.staging, &self.dest) {
+            if had_old {
+                let _ = fs::rename(&old, &self.dest);
+            }
+            return Err(ReportError::at(&self.dest, e));
+        }
+        self.guard = None;
+        if had_old {
+            let _ = fs::remove_dir_all(&old);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if self.guard.is_some() {
+            let _ = fs::remove_dir_all(&self.staging);
         }
     }
 }
@@ -76,22 +257,23 @@ pub struct StagedFile {
     file: Option<fs::File>,
     tmp: PathBuf,
     dest: PathBuf,
+    _guard: InProgress,
 }
 
 impl StagedFile {
     /// Creates the temporary sibling of `dest` (and `dest`'s folder if needed).
     pub fn create(dest: &Path) -> Result<Self, ReportError> {
         if let Some(dir) = dest.parent() {
-            if !dir.as_os_str().is_empty() {
-                fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
-            }
+            ensure_dir(dir)?;
         }
         let tmp = temporary_path(dest);
+        let guard = InProgress::new(&tmp);
         let file = fs::File::create(&tmp).map_err(|e| ReportError::at(dest, e))?;
         Ok(Self {
             file: Some(file),
             tmp,
             dest: dest.to_path_buf(),
+            _guard: guard,
         })
     }
 
@@ -130,11 +312,10 @@ pub fn atomic_render(
     render: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), ReportError> {
     if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            fs::create_dir_all(dir).map_err(|e| ReportError::at(dir, e))?;
-        }
+        ensure_dir(dir)?;
     }
     let tmp = temporary_path(path);
+    let _guard = InProgress::new(&tmp);
     match render(&tmp).and_then(|_| fs::rename(&tmp, path).map_err(|e| e.to_string())) {
         Ok(()) => Ok(()),
         Err(e) => {
@@ -219,20 +400,38 @@ pub fn csv_header<S: AsRef<[u8]>>(columns: &[S]) -> Result<Vec<u8>, String> {
     w.into_inner().map_err(|e| e.to_string())
 }
 
+/// A CSV cell: a number, or an empty field for `None`.
+pub trait Cell: Copy {
+    /// The value, if present.
+    fn value(self) -> Option<f64>;
+}
+
+impl Cell for f64 {
+    fn value(self) -> Option<f64> {
+        Some(self)
+    }
+}
+
+impl Cell for Option<f64> {
+    fn value(self) -> Option<f64> {
+        self
+    }
+}
+
 /// CSV lines of `rows`: shortest round-trip numbers (ryu), an empty field for `None`.
-pub fn csv_rows(rows: &[Vec<Option<f64>>]) -> Vec<u8> {
-    let width = rows.first().map_or(0, Vec::len);
+pub fn csv_rows<C: Cell, R: AsRef<[C]>>(rows: &[R]) -> Vec<u8> {
+    let width = rows.first().map_or(0, |r| r.as_ref().len());
     let mut out = Vec::with_capacity(22 * width * rows.len());
     let mut buf = ryu::Buffer::new();
     for row in rows {
-        for (k, v) in row.iter().enumerate() {
+        for (k, v) in row.as_ref().iter().enumerate() {
             if k > 0 {
                 out.push(b',');
             }
-            match v {
+            match v.value() {
                 // Zeros are common (free shear components, absent effects).
-                Some(x) if *x == 0.0 && x.is_sign_positive() => out.extend_from_slice(b"0.0"),
-                Some(x) if x.is_finite() => out.extend_from_slice(buf.format_finite(*x).as_bytes()),
+                Some(x) if x == 0.0 && x.is_sign_positive() => out.extend_from_slice(b"0.0"),
+                Some(x) if x.is_finite() => out.extend_from_slice(buf.format_finite(x).as_bytes()),
                 Some(x) => out.extend_from_slice(x.to_string().as_bytes()),
                 None => {}
             }
@@ -240,6 +439,91 @@ pub fn csv_rows(rows: &[Vec<Option<f64>>]) -> Vec<u8> {
         out.push(b'\n');
     }
     out
+}
+
+/// Rows per block handed to a [`CsvStream`]'s writer thread.
+const STREAM_BLOCK_ROWS: usize = 256;
+/// Blocks that may wait for the writer: the producer blocks beyond them, so a run that
+/// computes faster than its CSV is formatted still holds at most this much in memory.
+const STREAM_QUEUE_BLOCKS: usize = 8;
+
+/// A CSV file written on another thread while a run computes, from blocks of rows.
+///
+/// The queue between the two is bounded ([`STREAM_QUEUE_BLOCKS`] blocks of
+/// [`STREAM_BLOCK_ROWS`] rows), so memory does not grow with the rows streamed. The file is
+/// written into the run's staging folder (see [`StagedDir`]), which makes it atomic.
+#[derive(Debug)]
+pub struct CsvStream {
+    block: Vec<Vec<f64>>,
+    to_writer: Option<std::sync::mpsc::SyncSender<Vec<Vec<f64>>>>,
+    writer: Option<std::thread::JoinHandle<Result<usize, ReportError>>>,
+}
+
+impl CsvStream {
+    /// Creates `path` with the header `columns` and starts its writer thread.
+    pub fn create<S: AsRef<str>>(path: &Path, columns: &[S]) -> Result<Self, ReportError> {
+        let names: Vec<&str> = columns.iter().map(AsRef::as_ref).collect();
+        let header = csv_header(&names).map_err(|e| ReportError::at(path, e))?;
+        if let Some(dir) = path.parent() {
+            ensure_dir(dir)?;
+        }
+        let file = fs::File::create(path).map_err(|e| ReportError::at(path, e))?;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Vec<f64>>>(STREAM_QUEUE_BLOCKS);
+        let dest = path.to_path_buf();
+        let writer = std::thread::Builder::new()
+            .name("csv-writer".into())
+            .spawn(move || {
+                let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+                w.write_all(&header)
+                    .map_err(|e| ReportError::at(&dest, e))?;
+                let mut rows = 0;
+                for block in rx.iter() {
+                    rows += block.len();
+                    w.write_all(&csv_rows(&block))
+                        .map_err(|e| ReportError::at(&dest, e))?;
+                }
+                w.flush().map_err(|e| ReportError::at(&dest, e))?;
+                Ok(rows)
+            })
+            .map_err(|e| ReportError::at(path, e))?;
+        Ok(Self {
+            block: Vec::with_capacity(STREAM_BLOCK_ROWS),
+            to_writer: Some(tx),
+            writer: Some(writer),
+        })
+    }
+
+    /// Appends one row.
+    pub fn push(&mut self, row: Vec<f64>) {
+        self.block.push(row);
+        if self.block.len() == STREAM_BLOCK_ROWS {
+            self.send();
+        }
+    }
+
+    fn send(&mut self) {
+        let block = std::mem::replace(&mut self.block, Vec::with_capacity(STREAM_BLOCK_ROWS));
+        if let Some(tx) = &self.to_writer {
+            // a failed send means the writer stopped on an error, which finish() reports
+            if tx.send(block).is_err() {
+                self.to_writer = None;
+            }
+        }
+    }
+
+    /// Writes the last rows, waits for the writer and returns the number of rows written.
+    pub fn finish(mut self) -> Result<usize, ReportError> {
+        self.send();
+        self.to_writer = None;
+        match self.writer.take().map(|w| w.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(ReportError {
+                path: PathBuf::new(),
+                message: "the CSV writer thread panicked".into(),
+            }),
+            None => Ok(0),
+        }
+    }
 }
 
 /// Writes a JSON value, pretty-printed, atomically.

@@ -157,6 +157,19 @@ fn draw_line_plot<DB: DrawingBackend>(
         .collect();
     let (x0, x1) = padded_range(data.iter().flatten().map(|p| p.0));
     let (y0, y1) = padded_range(data.iter().flatten().map(|p| p.1));
+    // No more points than the pixels can show: each pixel column keeps its extremes, so a
+    // million-point series draws as fast as a thousand-point one and spikes stay visible.
+    let width = root.dim_in_pixel().0 as usize;
+    let data: Vec<Vec<(f64, f64)>> = data
+        .into_iter()
+        .map(|pts| {
+            if pts.len() > 4 * width {
+                super::decimate::min_max_per_column(&pts, width, (x0, x1))
+            } else {
+                pts
+            }
+        })
+        .collect();
     let mut chart = ChartBuilder::on(&root)
         .caption(&plot.title, ("sans-serif", caption_size(&plot.title)))
         .margin(12)
