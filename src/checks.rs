@@ -87,8 +87,8 @@ impl CheckOutcome {
     }
 }
 
-/// The error of `value` against `reference` as `check` measures it (NaN-free inputs give a
-/// finite result except for a relative error against a zero reference, which is +∞).
+/// The error of `value` against `reference` as `check` measures it (finite inputs give a
+/// finite result, except a relative error against a zero reference, which is undefined: NaN).
 fn measure(check: &Check, value: f64, reference: f64) -> f64 {
     let d = match check.compare {
         Compare::Equal => (value - reference).abs(),
@@ -98,11 +98,8 @@ fn measure(check: &Check, value: f64, reference: f64) -> f64 {
     if !check.relative {
         d
     } else if reference == 0.0 {
-        if d == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        }
+        // undefined, even for a value of exactly 0: the check cannot say how close it is
+        f64::NAN
     } else {
         d / reference.abs()
     }
@@ -115,7 +112,7 @@ fn verdict(check: &Check, value: f64, reference: f64, error: f64, note: String) 
         Some(format!("the value is not finite ({value})"))
     } else if !reference.is_finite() {
         Some(format!("the reference is not finite ({reference})"))
-    } else if check.relative && reference == 0.0 && error != 0.0 {
+    } else if check.relative && reference == 0.0 {
         Some("a relative error against a zero reference is undefined; use relative = false".into())
     } else if !error.is_finite() {
         Some(format!("the error is not finite ({error})"))

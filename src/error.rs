@@ -27,12 +27,24 @@ impl ParameterError {
     }
 }
 
+/// A number as a message shows it: plain where that is short, in exponent form for very
+/// large or small magnitudes (`1e300`, not three hundred digits).
+pub fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 impl fmt::Display for ParameterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
             "`{}` = {} is outside the allowed range {}",
-            self.name, self.value, self.allowed
+            self.name,
+            show(self.value),
+            self.allowed
         )
     }
 }

@@ -278,7 +278,8 @@ pub fn gtn_localization_residual(
     let phi_f = 2.0 * p.q1 * ch - 2.0 * p.q3 * fs;
     let phi_sy = -2.0 * q * q / (sy * sy * sy) - 3.0 * p.q1 * p.q2 * fs * sm * sh / (sy * sy);
     let w = (q * phi_q + sm * phi_m) / ((1.0 - porosity) * sy);
-    let a = p.nucleation.map_or(0.0, |n| {
+    // nucleation acts in tension only, as in the kernel (theory A.4)
+    let a = p.nucleation.filter(|_| sm > 0.0).map_or(0.0, |n| {
         let z = (matrix_plastic_strain - n.mean_strain) / n.deviation;
         n.volume_fraction / (n.deviation * (2.0 * std::f64::consts::PI).sqrt())
             * (-0.5 * z * z).exp()

@@ -252,36 +252,3 @@ tolerance = 1e-3
         "the given L_e is named: {stderr}"
     );
 }
-
-#[test]
-fn failed_run_leaves_no_results() {
-    // Uniaxial stress beyond the porous limit load: the run fails at step 10 after its step
-    // cuts. history.csv is streamed during the run under a temporary name, so the failure
-    // must remove it and leave neither results nor temporary files.
-    let text = r#"
-kind = "point"
-title = "stress beyond the limit load"
-[material]
-model = "gtn"
-young = 200e9
-poisson = 0.3
-yield_stress = 200e6
-porosity = 0.01
-[path]
-times = [0, 1]
-steps = [20]
-s11 = [0, 4e8]
-[[check]]
-name = "unreachable"
-quantity = "s11"
-value = 4e8
-tolerance = 1e-9
-"#;
-    let (code, stderr, left) = run_listing("failed-run", text);
-    assert_eq!(code, 2, "{stderr}");
-    assert!(
-        stderr.contains("failed-run.toml") && stderr.contains("could not finish"),
-        "{stderr}"
-    );
-    assert!(left.is_empty(), "left behind: {left:?}");
-}

@@ -114,7 +114,11 @@ pub fn parameter_error(file: &Path, e: &ParameterError) -> CaseError {
     CaseError::key(
         file,
         parameter_key(e.name),
-        format!("{} is outside the allowed range {}", e.value, e.allowed),
+        format!(
+            "{} is outside the allowed range {}",
+            crate::error::show(e.value),
+            e.allowed
+        ),
     )
 }
 

@@ -222,6 +222,7 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
                 .collect();
             (errs, format!("check \"{}\"", c.name))
         }
+        None if result.levels.is_empty() => (Vec::new(), "no level finished".into()),
         None => {
             let finest = &result.levels.last().expect("levels").free_surface;
             let peak = finest

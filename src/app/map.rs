@@ -173,6 +173,15 @@ impl RunMap<'_> {
         let virgin = LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
         grid.par_iter()
             .map(|&(t, l)| {
+                if self.deadline.is_some_and(|d| Instant::now() >= d) {
+                    self.progress.inc(1);
+                    return MapPoint {
+                        triaxiality: t,
+                        lode: l,
+                        onset: None,
+                        error: Some("not run: the time limit was reached".into()),
+                    };
+                }
                 let path = point_path(m, t, l);
                 let mut seen = 0usize;
                 let run = run_path_observed(b, &path, &m.settings, probe, virgin, &mut |_| {

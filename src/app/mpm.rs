@@ -112,7 +112,11 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
         CaseError::key(
             file,
             format!("scene.{}", e.name),
-            format!("{} is outside the allowed range {}", e.value, e.allowed),
+            format!(
+                "{} is outside the allowed range {}",
+                crate::error::show(e.value),
+                e.allowed
+            ),
         )
     })?;
     let checks = build_checks(file, text, &case.check, &formulas::known)?;
@@ -356,12 +360,15 @@ pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<Chec
         .iter()
         .map(|c| {
             if let Some(l) = c.level {
-                let i = if l < 0 {
-                    (rows.len() as i64 + l) as usize
-                } else {
-                    l as usize
+                let i = if l < 0 { rows.len() as i64 + l } else { l };
+                let Some(row) = usize::try_from(i).ok().and_then(|i| rows.get(i)) else {
+                    return CheckOutcome::failed(
+                        c,
+                        format!("level {l} was not run ({} levels finished)", rows.len()),
+                    );
                 };
-                let mut o = one(c, &rows[i]);
+                let i = i as usize;
+                let mut o = one(c, row);
                 o.note = format!(
                     "level {i} (cell size {:e} m)",
                     rows[i].get("cell_size").copied().unwrap_or(f64::NAN)

@@ -72,9 +72,9 @@ pub const DECOHESION_SCALARS: [&str; 3] = [
     "dissipation_per_area",
 ];
 
-/// Blocks of the plot decimator: twice a plot's pixel width, so that every pixel column
-/// keeps its extremes.
-const PLOT_BLOCKS: usize = 2048;
+/// Blocks of the plot decimator, about a plot's pixel width (900): every pixel column keeps
+/// its extremes.
+const PLOT_BLOCKS: usize = 1024;
 
 /// Records between two looks at the clock (time limit, progress bar).
 const CLOCK_EVERY: usize = 512;

@@ -56,7 +56,10 @@ pub fn axis(file: &Path, key: &str, a: [f64; 3], lo: f64, hi: f64) -> Result<Vec
             return Err(CaseError::key(
                 file,
                 key,
-                format!("entry {i} = {v} is outside the allowed range [{lo}, {hi}]"),
+                format!(
+                    "entry {i} = {} is outside the allowed range [{lo}, {hi}]",
+                    crate::error::show(*v)
+                ),
             ));
         }
     }

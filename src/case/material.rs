@@ -89,7 +89,11 @@ impl MaterialConfig {
             CaseError::key(
                 file,
                 format!("material.{}", e.name),
-                format!("{} is outside the allowed range {}", e.value, e.allowed),
+                format!(
+                    "{} is outside the allowed range {}",
+                    crate::error::show(e.value),
+                    e.allowed
+                ),
             )
         })
     }

@@ -97,7 +97,10 @@ impl SolverConfig {
                 return Err(CaseError::key(
                     file,
                     "solver.tolerance",
-                    format!("{t} is outside the allowed range (0, 1)"),
+                    format!(
+                        "{} is outside the allowed range (0, 1)",
+                        crate::error::show(t)
+                    ),
                 ));
             }
             s.tolerance = t;
@@ -306,7 +309,11 @@ pub fn require_range(
         CaseError::key(
             file,
             key,
-            format!("{value} is outside the allowed range {}", e.allowed),
+            format!(
+                "{} is outside the allowed range {}",
+                crate::error::show(value),
+                e.allowed
+            ),
         )
     })
 }

@@ -8,7 +8,7 @@ use super::porosity::ultimate_porosity;
 /// How the growth term `df = (1 − f) dε_v` is integrated over a step (theory A.4).
 ///
 /// ```text
-/// Exponential:   1 − f = (1 − f_n) exp(−Δε_v) + [F(ε_M) − F(ε_M,n)]      (exact for the growth ODE)
+/// Exponential:   1 − f = (1 − f_n) exp(−Δε_v) − [F(ε_M) − F(ε_M,n)]      (exact for the growth ODE)
 /// BackwardEuler: f − f_n − (1 − f) Δε_v − A(ε_M) Δε_M = 0                 (Aravas 1987, first order)
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -14,6 +14,14 @@ use crate::error::{check_range, ParameterError};
 /// Largest particle count per cell accepted (more gives no benefit in 1D and costs time).
 pub const MAX_PARTICLES_PER_CELL: usize = 16;
 
+/// Largest number of particles of one level: a bound that keeps a level's memory below about
+/// a gigabyte (a GTN particle with decohesion carries a few hundred bytes).
+pub const MAX_PARTICLES: f64 = 2e6;
+
+/// Largest number of grid nodes of one level. The grid covers the bodies and the distance
+/// they may travel, 1.5 v end_time on each side ([`crate::mpm::Simulation::new`]).
+pub const MAX_GRID_NODES: f64 = 1e7;
+
 /// The flyer-plate scene.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -34,7 +42,8 @@ pub struct Scene {
     pub particles_per_cell: usize,
     /// Cell sizes h (m); more than one is a mesh study.
     pub cell_sizes: Vec<f64>,
-    /// Courant number: `Δt = cfl h / max_p(c_L F11_p + |v_p|)`, allowed `(0, 1]`.
+    /// Courant number: `Δt = cfl h / max_p(c_L (F11_p + 2 c1) + |v_p| + 2 c2 h |L_p|)` (the
+    /// viscosity terms keep the damped wave stable), allowed `(0, 1]`.
     pub cfl: f64,
     /// Shape function (default GIMP).
     #[serde(default)]
@@ -132,6 +141,34 @@ impl Scene {
                         "sizes that divide flyer_thickness and target_thickness into whole cells",
                     ));
                 }
+            }
+            let particles =
+                (self.flyer_thickness + self.target_thickness) / h * self.particles_per_cell as f64;
+            for v in self.velocities() {
+                let span = self.flyer_thickness
+                    + self.target_thickness
+                    + 2.0 * (1.5 * v * self.end_time + 4.0 * h);
+                if !(span / h <= MAX_GRID_NODES) {
+                    let t_max =
+                        ((MAX_GRID_NODES * h - self.flyer_thickness - self.target_thickness) / 2.0
+                            - 4.0 * h)
+                            / (1.5 * v);
+                    return Err(ParameterError::new(
+                        "end_time",
+                        self.end_time,
+                        format!(
+                            "(0, {}] s at h = {h:e} m and v = {v} m/s (the grid covers the bodies' travel, 1.5 v end_time on each side, with at most 1e7 nodes)",
+                            crate::error::show(t_max)
+                        ),
+                    ));
+                }
+            }
+            if particles > MAX_PARTICLES {
+                return Err(ParameterError::new(
+                    "cell_sizes",
+                    h,
+                    "sizes that give at most 2e6 particles per level ((flyer_thickness + target_thickness) / h × particles_per_cell)",
+                ));
             }
         }
         Ok(())

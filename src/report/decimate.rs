@@ -53,6 +53,148 @@ impl Block {
     }
 }
 
+/// Where an open block's candidate row is: the newest row, or a kept copy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Newest,
+    Kept(usize),
+}
+
+/// The block being filled: its first row, its newest row and each column's extremes, held
+/// without an allocation per row. The newest row is copied into a kept slot only when a
+/// newer one arrives while it is still an extreme (or the first row); slots are reused once
+/// no extreme refers to them.
+#[derive(Debug, Clone)]
+struct OpenBlock {
+    newest: Vec<f64>,
+    newest_index: usize,
+    rows: usize,
+    kept: Vec<(usize, Vec<f64>)>,
+    refs: Vec<u32>,
+    free: Vec<usize>,
+    first: Option<Slot>,
+    lo: Vec<(f64, Slot)>,
+    hi: Vec<(f64, Slot)>,
+}
+
+impl OpenBlock {
+    fn new(width: usize) -> Self {
+        Self {
+            newest: vec![0.0; width],
+            newest_index: 0,
+            rows: 0,
+            kept: Vec::new(),
+            refs: Vec::new(),
+            free: Vec::new(),
+            first: None,
+            lo: Vec::with_capacity(width),
+            hi: Vec::with_capacity(width),
+        }
+    }
+
+    fn release(&mut self, s: Slot) {
+        if let Slot::Kept(k) = s {
+            self.refs[k] -= 1;
+            if self.refs[k] == 0 {
+                self.free.push(k);
+            }
+        }
+    }
+
+    /// Moves the newest row into a kept slot if anything refers to it.
+    fn keep_newest(&mut self) {
+        let users = self
+            .lo
+            .iter()
+            .chain(&self.hi)
+            .filter(|e| e.1 == Slot::Newest)
+            .count()
+            + usize::from(self.first == Some(Slot::Newest));
+        if users == 0 {
+            return;
+        }
+        let k = match self.free.pop() {
+            Some(k) => {
+                self.kept[k].0 = self.newest_index;
+                self.kept[k].1.copy_from_slice(&self.newest);
+                k
+            }
+            None => {
+                self.kept.push((self.newest_index, self.newest.clone()));
+                self.refs.push(0);
+                self.kept.len() - 1
+            }
+        };
+        self.refs[k] = users as u32;
+        for e in self.lo.iter_mut().chain(self.hi.iter_mut()) {
+            if e.1 == Slot::Newest {
+                e.1 = Slot::Kept(k);
+            }
+        }
+        if self.first == Some(Slot::Newest) {
+            self.first = Some(Slot::Kept(k));
+        }
+    }
+
+    fn push(&mut self, index: usize, row: &[f64]) {
+        if self.rows > 0 {
+            self.keep_newest();
+        }
+        self.newest.copy_from_slice(row);
+        self.newest_index = index;
+        self.rows += 1;
+        if self.first.is_none() {
+            self.first = Some(Slot::Newest);
+        }
+        if self.lo.is_empty() {
+            self.lo.extend(row.iter().map(|&v| (v, Slot::Newest)));
+            self.hi.extend(row.iter().map(|&v| (v, Slot::Newest)));
+            return;
+        }
+        for (c, &v) in row.iter().enumerate() {
+            // NaN never wins a comparison, so a NaN extreme is replaced by the next number
+            if v < self.lo[c].0 || (self.lo[c].0.is_nan() && !v.is_nan()) {
+                let old = std::mem::replace(&mut self.lo[c], (v, Slot::Newest));
+                self.release(old.1);
+            }
+            if v > self.hi[c].0 || (self.hi[c].0.is_nan() && !v.is_nan()) {
+                let old = std::mem::replace(&mut self.hi[c], (v, Slot::Newest));
+                self.release(old.1);
+            }
+        }
+    }
+
+    /// The block's rows (first, newest and every extreme, once each, in row order); empties
+    /// the block.
+    fn close(&mut self) -> Block {
+        let mut slots: Vec<Slot> = self
+            .first
+            .into_iter()
+            .chain(self.lo.iter().chain(&self.hi).map(|e| e.1))
+            .chain((self.rows > 0).then_some(Slot::Newest))
+            .collect();
+        slots.sort_by_key(|s| match s {
+            Slot::Newest => usize::MAX,
+            Slot::Kept(k) => self.kept[*k].0,
+        });
+        slots.dedup();
+        let rows = slots
+            .into_iter()
+            .map(|s| match s {
+                Slot::Newest => (self.newest_index, self.newest.clone()),
+                Slot::Kept(k) => self.kept[k].clone(),
+            })
+            .collect();
+        self.rows = 0;
+        self.first = None;
+        self.lo.clear();
+        self.hi.clear();
+        self.free = (0..self.kept.len()).collect();
+        self.refs.iter_mut().for_each(|r| *r = 0);
+        Block { rows }
+    }
+}
+
 /// Streams the rows of a run into a bounded set that keeps, per block of consecutive rows,
 /// the first and last row and each column's extremes (see the module documentation).
 #[derive(Debug, Clone)]
@@ -62,11 +204,7 @@ pub struct RowDecimator {
     /// Rows per block (doubles whenever the blocks are merged).
     block_rows: usize,
     blocks: Vec<Block>,
-    /// The open block's candidate rows (compacted whenever they exceed `2·(2 + 2·width)`,
-    /// which keeps its extremes: the extremes of a union are the extremes of its parts').
-    current: Vec<(usize, Vec<f64>)>,
-    /// Rows that went into the open block.
-    current_rows: usize,
+    open: OpenBlock,
     seen: usize,
 }
 
@@ -79,8 +217,7 @@ impl RowDecimator {
             max_blocks: 2 * blocks.max(1),
             block_rows: 1,
             blocks: Vec::new(),
-            current: Vec::new(),
-            current_rows: 0,
+            open: OpenBlock::new(width),
             seen: 0,
         }
     }
@@ -88,17 +225,11 @@ impl RowDecimator {
     /// Sees the next row.
     pub fn push(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.width);
-        self.current.push((self.seen, row.to_vec()));
+        self.open.push(self.seen, row);
         self.seen += 1;
-        self.current_rows += 1;
-        if self.current.len() > 4 * (self.width + 1) {
-            let rows = std::mem::take(&mut self.current);
-            self.current = Block::reduce(rows).rows;
-        }
-        if self.current_rows == self.block_rows {
-            self.current_rows = 0;
-            let rows = std::mem::take(&mut self.current);
-            self.blocks.push(Block::reduce(rows));
+        if self.open.rows == self.block_rows {
+            let block = self.open.close();
+            self.blocks.push(block);
             if self.blocks.len() == self.max_blocks {
                 self.merge();
             }
@@ -123,17 +254,34 @@ impl RowDecimator {
     }
 
     /// The kept rows, in row order.
-    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
-        self.blocks
+    pub fn rows(&self) -> Vec<&[f64]> {
+        let mut out: Vec<&[f64]> = self
+            .blocks
             .iter()
-            .flat_map(|b| b.rows.iter())
-            .chain(self.current.iter())
-            .map(|(_, r)| r.as_slice())
+            .flat_map(|b| b.rows.iter().map(|(_, r)| r.as_slice()))
+            .collect();
+        if self.open.rows > 0 {
+            let mut slots: Vec<(usize, &[f64])> = self
+                .open
+                .first
+                .into_iter()
+                .chain(self.open.lo.iter().chain(&self.open.hi).map(|e| e.1))
+                .filter_map(|s| match s {
+                    Slot::Newest => None,
+                    Slot::Kept(k) => Some((self.open.kept[k].0, self.open.kept[k].1.as_slice())),
+                })
+                .collect();
+            slots.push((self.open.newest_index, &self.open.newest));
+            slots.sort_by_key(|s| s.0);
+            slots.dedup_by_key(|s| s.0);
+            out.extend(slots.into_iter().map(|s| s.1));
+        }
+        out
     }
 
     /// Column `c` of the kept rows.
     pub fn column(&self, c: usize) -> Vec<f64> {
-        self.rows().map(|r| r[c]).collect()
+        self.rows().into_iter().map(|r| r[c]).collect()
     }
 }
 
@@ -229,10 +377,10 @@ mod tests {
             d.push(&row);
         }
         assert_eq!(d.rows_seen(), n);
-        let kept: Vec<&[f64]> = d.rows().collect();
+        let kept: Vec<&[f64]> = d.rows();
         // bounded: at most 2·256 blocks of at most 2 + 2·3 rows, plus the open block's
         // candidates, however long the run
-        assert!(kept.len() <= 512 * 8 + 4 * 4, "{}", kept.len());
+        assert!(kept.len() <= 512 * 8 + 8, "{}", kept.len());
         // in order, first and last kept, spikes of every column kept
         assert!(kept.windows(2).all(|w| w[0][0] < w[1][0]));
         assert_eq!(kept[0][0], 0.0);

@@ -93,11 +93,20 @@ pub fn plot_paths(stem: &Path) -> (PathBuf, PathBuf) {
     (stem.with_extension("png"), stem.with_extension("svg"))
 }
 
+/// Largest magnitude drawn: beyond it a value is treated like a non-finite one (plotters'
+/// tick placement loops on axis ranges near the top of the f64 range, and no physical
+/// quantity in SI reaches it).
+const DRAWABLE: f64 = 1e100;
+
+fn drawable(v: f64) -> bool {
+    v.is_finite() && v.abs() <= DRAWABLE
+}
+
 fn transform(v: f64, log: bool) -> Option<f64> {
     if log {
-        (v > 0.0 && v.is_finite()).then(|| v.log10())
+        (v > 0.0 && drawable(v)).then(|| v.log10())
     } else {
-        v.is_finite().then_some(v)
+        drawable(v).then_some(v)
     }
 }
 
@@ -110,11 +119,14 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() || !hi.is_finite() {
         return (0.0, 1.0);
     }
+    // An axis narrower than rounding can resolve (a constant series, or one that varies in
+    // its 16th digit) is widened: tick placement cannot step through it otherwise.
+    let floor = (1e-9 * lo.abs().max(hi.abs())).max(1e-30);
     let span = hi - lo;
-    let pad = if span > 0.0 {
+    let pad = if span > floor {
         0.05 * span
     } else {
-        0.5 * lo.abs().max(1e-30)
+        0.5 * lo.abs().max(hi.abs()).max(1e-30)
     };
     (lo - pad, hi + pad)
 }
@@ -310,7 +322,7 @@ fn draw_heat_map<DB: DrawingBackend>(
         .flatten()
         .flatten()
         .copied()
-        .filter(|v| v.is_finite())
+        .filter(|v| drawable(*v))
         .collect();
     let (zlo, zhi) = values
         .iter()
@@ -340,7 +352,7 @@ fn draw_heat_map<DB: DrawingBackend>(
     for (iy, row) in map.z.iter().enumerate() {
         for (ix, v) in row.iter().enumerate() {
             let color = match v {
-                Some(v) if v.is_finite() => ramp((v - zlo) / (zhi - zlo)).filled(),
+                Some(v) if drawable(*v) => ramp((v - zlo) / (zhi - zlo)).filled(),
                 _ => RGBColor(200, 200, 200).filled(),
             };
             chart
