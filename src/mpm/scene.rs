@@ -148,7 +148,7 @@ impl Scene {
                 let span = self.flyer_thickness
                     + self.target_thickness
                     + 2.0 * (1.5 * v * self.end_time + 4.0 * h);
-                if !(span / h <= MAX_GRID_NODES) {
+                if span.is_nan() || span / h > MAX_GRID_NODES {
                     let t_max =
                         ((MAX_GRID_NODES * h - self.flyer_thickness - self.target_thickness) / 2.0
                             - 4.0 * h)
