@@ -2,7 +2,9 @@
 //!
 //! Each formula computes the reference value of the check's quantity from the material and
 //! the row (time, strains, …) the check reads; none of them calls the return map. Sources:
-//! theory B (GTN), D.3–D.5 (decohesion). The list is also in `docs/cases.md`.
+//! theory B (GTN), D.3–D.5 (decohesion), E.1–E.3 (elastic impact). The list is also in
+//! `docs/cases.md`. The MPM formulas read the scene from the row: `target_thickness`,
+//! `flyer_thickness`, `end_time` and `density` (see [`crate::app::mpm::formula_row`]).
 
 use crate::app::build::MaterialSpec;
 use crate::checks::Row;
@@ -16,11 +18,13 @@ pub const FORMULAS: &[(&str, &str)] = &[
     ("gtn_hydrostatic_path", "B.2: exact hydrostatic strain path at the row's e_v = tr ε (quantity mean_stress, porosity or matrix_plastic_strain)"),
     ("gtn_pure_shear_plateau", "B.3: σ12 = σ0 sqrt(1 − 2 q1 f* + q3 f*²)/√3 at the row's porosity (quantity s12)"),
     ("gtn_uniaxial_stress_yield", "B.4: first yield s of (s/σ0)² + 2 q1 f0 cosh(q2 s/(2σ0)) = 1 + q3 f0² (quantity s11)"),
-    ("gtn_uniaxial_stress", "B.4: RK4 (20,000 steps) of the uniaxial-stress ODE at the row's e11 (quantity s11 or porosity)"),
+    ("gtn_uniaxial_stress", "B.4: RK4 (20,000 steps) of the uniaxial-stress ODE at the row's e11 (quantity s11 or porosity); with coalescence only while f ≤ f_c"),
     ("von_mises_uniaxial_stress", "J2 with linear hardening: σ = E e (elastic), (σ0 + H e)/(1 + H/E) beyond yield (quantity s11)"),
     ("decohesion_opening_energy", "D.3: G_I (quantity decohesion_energy_per_area)"),
     ("decohesion_shear_energy", "D.3: G_II (quantity decohesion_energy_per_area)"),
     ("decohesion_uniaxial_strain", "D.5: σ11(e) of an elastic bulk with a mode-I crack normal to e1 (quantity s11)"),
+    ("elastic_arrival_time", "E.1, E.3: t = h_t/c_L, c_L = sqrt(M/ρ), the elastic wave's arrival at the free surface (MPM quantity arrival_time)"),
+    ("elastic_interface_gap", "E.3: flyer–target gap v·clamp(t_end − 2h_t/c_L, 0, 2h_f/c_L) of an elastic symmetric impact, h_f ≤ h_t, t_end ≤ 4h_t/c_L (MPM quantity interface_gap)"),
 ];
 
 /// True if `name` is a known formula.
@@ -66,6 +70,8 @@ pub fn supports(spec: &MaterialSpec, name: &str, quantity: &str) -> Result<(), S
             Some("decohesion"),
         ),
         "decohesion_uniaxial_strain" => (&["s11", "s22", "s33"], Some("decohesion")),
+        "elastic_arrival_time" => (&["arrival_time"], Some("elastic")),
+        "elastic_interface_gap" => (&["interface_gap"], Some("elastic")),
         other => return Err(format!("unknown formula \"{other}\"")),
     };
     if !quantities.contains(&quantity) {
@@ -90,6 +96,9 @@ pub fn supports(spec: &MaterialSpec, name: &str, quantity: &str) -> Result<(), S
         Some("decohesion") if spec.decohesion.is_none() => {
             Err(format!("formula {name} needs [decohesion]"))
         }
+        Some("elastic") if spec.gtn().is_some() || spec.decohesion.is_some() => Err(format!(
+            "formula {name} needs model = \"elastic\" without [decohesion] (an elastic impact)"
+        )),
         _ => Ok(()),
     }
 }
@@ -179,9 +188,17 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
             ))
         }
         "gtn_uniaxial_stress" => {
-            let p = gtn_of(spec)?;
-            let (s, f) = closed_form::uniaxial_stress_path(p, get(row, "e11")?, 20_000)
-                .map_err(|e| e.to_string())?;
+            // With coalescence f* = f up to f_c, so the ODE without it holds until f reaches f_c.
+            let mut p = *gtn_of(spec)?;
+            let critical = p.coalescence.take().map(|c| c.critical_porosity);
+            let e11 = get(row, "e11")?;
+            let (s, f) =
+                closed_form::uniaxial_stress_path(&p, e11, 20_000).map_err(|e| e.to_string())?;
+            if let Some(fc) = critical.filter(|fc| f > *fc) {
+                return Err(format!(
+                    "the B.4 ODE holds only while f <= f_c = {fc}; at e11 = {e11} it gives f = {f}"
+                ));
+            }
             match quantity {
                 "s11" | "von_mises" => Ok(s),
                 "porosity" => Ok(f),
@@ -234,8 +251,45 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
                 q => Err(wrong(name, q)),
             }
         }
+        "elastic_arrival_time" => Ok(get(row, "target_thickness")? / wave_speed(spec, row)?),
+        "elastic_interface_gap" => {
+            let c = wave_speed(spec, row)?;
+            let (ht, hf) = (get(row, "target_thickness")?, get(row, "flyer_thickness")?);
+            let (t, v) = (get(row, "end_time")?, get(row, "impact_velocity")?);
+            if hf > ht || t > 4.0 * ht / c {
+                return Err(format!(
+                    "the closed form needs h_f <= h_t and t_end <= 4 h_t/c_L = {:e} s",
+                    4.0 * ht / c
+                ));
+            }
+            Ok(v * (t - 2.0 * ht / c).clamp(0.0, 2.0 * hf / c))
+        }
         other => Err(format!("unknown formula {other}")),
     }
+}
+
+/// The longitudinal wave speed c_L = sqrt(M/ρ), M = E(1 − ν)/((1 + ν)(1 − 2ν)) (theory E.1),
+/// from the material's constants and the row's `density`.
+fn wave_speed(spec: &MaterialSpec, row: &Row) -> Result<f64, String> {
+    let el = spec.elasticity();
+    let (e, nu) = (el.young(), el.poisson());
+    let m = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    Ok((m / get(row, "density")?).sqrt())
+}
+
+/// [`gtn_localization_residual`] at the state of a row (its stresses s11…s12, `porosity` and
+/// `matrix_plastic_strain`); `None` where the row lacks them or Q is undefined.
+pub fn localization_residual_of_row(p: &GtnParameters, row: &Row) -> Option<f64> {
+    let mut c = [0.0; 6];
+    for (i, n) in tensor::COMPONENT_NAMES.iter().enumerate() {
+        c[i] = *row.get(&format!("s{n}"))?;
+    }
+    gtn_localization_residual(
+        p,
+        &tensor::from_components(c),
+        *row.get("porosity")?,
+        *row.get("matrix_plastic_strain")?,
+    )
 }
 
 /// The GTN localization criterion at a state in closed form (theory A.7, C.2, C.5), written

@@ -205,6 +205,10 @@ pub struct CrackObservables {
     pub sliding: f64,
     /// Effective traction `τ_e` (dimensionless, 1 on the decohesion surface at onset).
     pub effective_traction: f64,
+    /// Whether the crack has started (the point is past its onset).
+    pub started: bool,
+    /// Whether the crack has separated fully (it transmits no traction in tension).
+    pub separated: bool,
 }
 
 /// A small-strain constitutive behaviour.

@@ -198,7 +198,7 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
         scene.cell_sizes = (0..5).map(|k| h / 2f64.powi(k)).collect();
     }
     let result = mpm::simulate(m, &scene, None)?;
-    let rows = mpm::level_rows(&result);
+    let rows = mpm::level_rows(&result, &m.spec);
     // Only a two-sided check against a true reference measures an error; bounds do not.
     let level_check = m.checks.iter().find(|c| {
         c.compare == crate::case::Compare::Equal

@@ -202,15 +202,7 @@ impl RunMap<'_> {
                     row.insert("triaxiality".into(), t);
                     row.insert("lode".into(), l);
                     if let Some(p) = m.spec.gtn() {
-                        let s = crate::tensor::from_components(
-                            ["s11", "s22", "s33", "s23", "s13", "s12"].map(|c| row[c]),
-                        );
-                        if let Some(r) = formulas::gtn_localization_residual(
-                            p,
-                            &s,
-                            row["porosity"],
-                            row["matrix_plastic_strain"],
-                        ) {
+                        if let Some(r) = formulas::localization_residual_of_row(p, &row) {
                             row.insert("localization_residual".into(), r);
                             // A root of det A inside the plastic range (not a jump at first yield).
                             if row["det_a_ratio"].abs() < CONTINUOUS_ONSET {

@@ -8,9 +8,11 @@
 //! Checks read per-level fields (`level = i`, negative from the finest; without `level` the
 //! worst level is reported) or study scalars:
 //! ```text
-//! spread_<field>         = (max − min)/|mean| over the levels
-//! finest_change_<field>  = |f(finest) − f(second finest)| / |f(finest)|
+//! spread_<field>               = (max − min)/|mean| over the levels
+//! finest_change_<field>        = |f(finest) − f(second finest)| / |f(finest)|
+//! coarsest_over_finest_<field> = f(coarsest) / f(finest)
 //! ```
+//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`.
 
 use std::any::Any;
 use std::ops::ControlFlow;
@@ -143,9 +145,14 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
             }
         }
     }
-    validate_checks(file, text, &case.check, &checks, &quantities(), &|f, q| {
-        formulas::supports(&spec, f, q)
-    })?;
+    validate_checks(
+        file,
+        text,
+        &case.check,
+        &checks,
+        &quantities(&spec),
+        &|f, q| formulas::supports(&spec, f, q),
+    )?;
     Ok(PreparedMpm {
         file: file.to_path_buf(),
         case,
@@ -157,7 +164,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
 
 /// The per-level fields of an MPM study (the `levels` entries of summary.json and the
 /// measures derived from them), which checks may read.
-pub const LEVEL_FIELDS: [&str; 22] = [
+pub const LEVEL_FIELDS: [&str; 24] = [
     "cell_size",
     "particles",
     "steps",
@@ -177,23 +184,42 @@ pub const LEVEL_FIELDS: [&str; 22] = [
     "interface_gap",
     "substepped_updates",
     "dissipated_plastic_localized_per_area",
+    "started_cracks",
+    "separated_cracks",
     "dissipated_per_area",
     "plateau_free_surface_velocity",
     "arrival_time",
 ];
 
+/// Level fields of an elastic impact only (model = "elastic", no decohesion), whose exact
+/// solution is known (theory E.1, E.3): `arrival_time_error` =
+/// |arrival_time − h_t/c_L|/(h_t/c_L), against formula `elastic_arrival_time`.
+pub const ELASTIC_LEVEL_FIELDS: [&str; 1] = ["arrival_time_error"];
+
+/// The prefixes of the study scalars, one of each per level field.
+pub const STUDY_PREFIXES: [&str; 3] = ["spread_", "finest_change_", "coarsest_over_finest_"];
+
+/// Whether the material is an elastic impact, for [`ELASTIC_LEVEL_FIELDS`].
+fn elastic_impact(spec: &MaterialSpec) -> bool {
+    spec.gtn().is_none() && spec.decohesion.is_none()
+}
+
 /// What an MPM case produces, for its checks: level fields and the study scalars across
-/// levels (`spread_<field>`, `finest_change_<field>`). No `at`: a level's fields are its
-/// end state.
-pub fn quantities() -> Quantities {
+/// levels (`spread_<field>`, `finest_change_<field>`, `coarsest_over_finest_<field>`). No
+/// `at`: a level's fields are its end state.
+pub fn quantities(spec: &MaterialSpec) -> Quantities {
     let mut q = Quantities {
         allowed_at: Some(&["end"]),
         ..Default::default()
     };
-    q.add(QuantityKind::LevelField, &LEVEL_FIELDS);
-    let study: Vec<String> = LEVEL_FIELDS
+    let mut fields: Vec<&str> = LEVEL_FIELDS.to_vec();
+    if elastic_impact(spec) {
+        fields.extend(ELASTIC_LEVEL_FIELDS);
+    }
+    q.add(QuantityKind::LevelField, &fields);
+    let study: Vec<String> = fields
         .iter()
-        .flat_map(|f| [format!("spread_{f}"), format!("finest_change_{f}")])
+        .flat_map(|f| STUDY_PREFIXES.iter().map(move |p| format!("{p}{f}")))
         .collect();
     q.add(QuantityKind::StudyScalar, &study);
     q
@@ -271,10 +297,21 @@ pub fn simulate(
         .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?
 }
 
+/// The row a formula reads on an MPM level: the level's fields plus the scene
+/// (`target_thickness`, `flyer_thickness`, `end_time`) and the `density`.
+pub fn formula_row(scene: &Scene, density: f64, row: &Row) -> Row {
+    let mut r = row.clone();
+    r.insert("target_thickness".into(), scene.target_thickness);
+    r.insert("flyer_thickness".into(), scene.flyer_thickness);
+    r.insert("end_time".into(), scene.end_time);
+    r.insert("density".into(), density);
+    r
+}
+
 /// One row of numbers per level: the `levels` entries of summary.json, `dissipated_per_area`
-/// (plastic + decohesion) and the elastic-pulse measures `plateau_free_surface_velocity` and
-/// `arrival_time`.
-pub fn level_rows(result: &StudyResult) -> Vec<Row> {
+/// (plastic + decohesion), the elastic-pulse measures `plateau_free_surface_velocity` and
+/// `arrival_time` and, for an elastic impact, `arrival_time_error` against the exact h_t/c_L.
+pub fn level_rows(result: &StudyResult, spec: &MaterialSpec) -> Vec<Row> {
     let Value::Array(levels) = mpm::output::levels_json(result) else {
         return Vec::new();
     };
@@ -297,7 +334,8 @@ pub fn level_rows(result: &StudyResult) -> Vec<Row> {
                 row.insert("dissipated_per_area".into(), p + d);
             }
             // The elastic pulse: plateau = median u_fs over the middle half of the pulse
-            // duration 2 h_f/c_L after the arrival; arrival = first crossing of half the plateau.
+            // duration 2 h_f/c_L after the arrival; arrival = the first recorded time at which
+            // u_fs reaches half the plateau (no interpolation between records).
             let tau = 2.0 * result.scene.flyer_thickness / result.wave_speed;
             let t_wave = result.scene.target_thickness / result.wave_speed;
             let mut mid: Vec<f64> = l
@@ -318,12 +356,26 @@ pub fn level_rows(result: &StudyResult) -> Vec<Row> {
                     row.insert("arrival_time".into(), t);
                 }
             }
+            if elastic_impact(spec) {
+                if let Some(t) = row.get("arrival_time").copied() {
+                    let exact = formulas::evaluate(
+                        spec,
+                        "elastic_arrival_time",
+                        "arrival_time",
+                        &formula_row(&result.scene, result.density, &row),
+                    );
+                    if let Ok(exact) = exact {
+                        row.insert("arrival_time_error".into(), (t - exact).abs() / exact);
+                    }
+                }
+            }
             row
         })
         .collect()
 }
 
-/// Study scalars across levels: `spread_<field>` and `finest_change_<field>`.
+/// Study scalars across levels: `spread_<field>`, `finest_change_<field>` and
+/// `coarsest_over_finest_<field>`, for every field that every level has.
 pub fn study_scalars(rows: &[Row]) -> Row {
     let mut s = Row::new();
     let Some(first) = rows.first() else { return s };
@@ -342,6 +394,7 @@ pub fn study_scalars(rows: &[Row]) -> Row {
         if v.len() >= 2 {
             let (f, g) = (v[v.len() - 1], v[v.len() - 2]);
             s.insert(format!("finest_change_{k}"), (f - g).abs() / f.abs());
+            s.insert(format!("coarsest_over_finest_{k}"), v[0] / f);
         }
     }
     s
@@ -349,8 +402,10 @@ pub fn study_scalars(rows: &[Row]) -> Row {
 
 /// Evaluates the checks: per level (`level`), worst level (level field without `level`), or scalar.
 pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<CheckOutcome> {
-    let f =
-        |name: &str, quantity: &str, row: &Row| formulas::evaluate(&m.spec, name, quantity, row);
+    let f = |name: &str, quantity: &str, row: &Row| {
+        let row = formula_row(&m.case.scene, m.density, row);
+        formulas::evaluate(&m.spec, name, quantity, &row)
+    };
     let one = |c: &Check, row: &Row| checks::evaluate_row(c, row, &f);
     m.checks
         .iter()
@@ -406,7 +461,7 @@ pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<Case
         },
     };
     let levels = mpm::output::write_outputs(out, &result)?;
-    let rows = level_rows(&result);
+    let rows = level_rows(&result, &m.spec);
     let scalars = study_scalars(&rows);
     let outcomes = status.gate(evaluate_checks(m, &rows, &scalars));
     let mut effects: Vec<String> = result.effects.iter().map(|s| s.to_string()).collect();
@@ -440,4 +495,111 @@ pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<Case
         summary: value,
         status,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CASE: &str = r#"
+        kind = "mpm"
+        [material]
+        model = "elastic"
+        young = 207e9
+        poisson = 0.3
+        density = 7850
+        [scene]
+        flyer_thickness = 0.002
+        target_thickness = 0.004
+        impact_velocity = 100
+        end_time = 1.6e-6
+        particles_per_cell = 2
+        cell_sizes = [1e-3, 5e-4]
+        cfl = 0.5
+        [[check]]
+        name = "arrival"
+        quantity = "arrival_time"
+        level = -1
+        formula = "elastic_arrival_time"
+        tolerance = 0.5
+        [[check]]
+        name = "gap"
+        quantity = "interface_gap"
+        formula = "elastic_interface_gap"
+        relative = false
+        tolerance = 1
+    "#;
+
+    fn study() -> (PreparedMpm, StudyResult) {
+        let m = prepare(Path::new("c.toml"), CASE).unwrap();
+        let r = simulate(&m, &m.case.scene, None).unwrap();
+        (m, r)
+    }
+
+    #[test]
+    fn level_fields_work() {
+        // Every numeric key of summary.json's levels is a level field a check may read, and
+        // every key of the rows and study scalars is a quantity of the case.
+        let (m, r) = study();
+        let Value::Array(levels) = mpm::output::levels_json(&r) else {
+            panic!("levels_json is not an array");
+        };
+        for level in &levels {
+            for (k, v) in level.as_object().unwrap() {
+                if v.is_number() {
+                    assert!(
+                        LEVEL_FIELDS.contains(&k.as_str()),
+                        "{k} is not in LEVEL_FIELDS"
+                    );
+                }
+            }
+        }
+        let q = quantities(&m.spec);
+        let rows = level_rows(&r, &m.spec);
+        for row in &rows {
+            for k in row.keys() {
+                assert_eq!(q.kind_of(k), Some(QuantityKind::LevelField), "{k}");
+            }
+            assert!(row.contains_key("arrival_time_error"));
+            assert_eq!(row["started_cracks"], 0.0);
+            assert_eq!(row["separated_cracks"], 0.0);
+        }
+        let scalars = study_scalars(&rows);
+        for k in scalars.keys() {
+            assert_eq!(q.kind_of(k), Some(QuantityKind::StudyScalar), "{k}");
+        }
+        let ratio = scalars["coarsest_over_finest_cell_size"];
+        assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
+        // The formulas read the scene: arrival h_t/c_L, gap v (t_end − 2 h_t/c_L).
+        let outcomes = evaluate_checks(&m, &rows, &scalars);
+        let c = (207e9 * 0.7 / (1.3 * 0.4) / 7850.0_f64).sqrt();
+        assert!(
+            (outcomes[0].reference - 0.004 / c).abs() < 1e-18,
+            "{outcomes:?}"
+        );
+        let gap = 100.0 * (1.6e-6 - 0.008 / c);
+        assert!((outcomes[1].reference - gap).abs() < 1e-15, "{outcomes:?}");
+        assert!(outcomes.iter().all(|o| o.pass), "{outcomes:?}");
+    }
+
+    #[test]
+    fn level_fields_handle_errors() {
+        // arrival_time_error exists only for an elastic impact; a GTN case asking for it is
+        // bad input, and so are the elastic formulas.
+        let gtn = CASE.replace(
+            "model = \"elastic\"",
+            "model = \"gtn\"\nyield_stress = 207e6\nporosity = 0.01",
+        );
+        let asks = |q: &str| {
+            gtn.replace(
+                "quantity = \"arrival_time\"",
+                &format!("quantity = \"{q}\""),
+            )
+            .replace("formula = \"elastic_arrival_time\"", "value = 1")
+        };
+        let e = prepare(Path::new("c.toml"), &asks("arrival_time_error")).unwrap_err();
+        assert!(e.to_string().contains("not a quantity"), "{e}");
+        let e = prepare(Path::new("c.toml"), &gtn).unwrap_err();
+        assert!(e.to_string().contains("needs model = \"elastic\""), "{e}");
+    }
 }

@@ -59,6 +59,20 @@ pub const BIFURCATION_COLUMNS: [&str; 7] = ["det_a_ratio", "n1", "n2", "n3", "m1
 pub const DECOHESION_COLUMNS: [&str; 3] = ["opening", "sliding", "effective_traction"];
 /// Measures of the onset row (summary.json `onset`, checks at `"onset"`).
 pub const ONSET_MEASURES: [&str; 2] = ["normal_angle_deg", "opening_fraction"];
+/// Onset measures of a GTN point with the continuum tangent: `localization_residual`, the
+/// closed-form criterion (H_p − H_crit)/(Q:C:Q) of theory C.2/C.5 at the onset state
+/// ([`formulas::gtn_localization_residual`], independent of the kernel's tangent and of the
+/// det A search; 0 at a root of det A).
+pub const GTN_ONSET_MEASURES: [&str; 1] = ["localization_residual"];
+
+/// Whether the point's onset gets [`GTN_ONSET_MEASURES`]: a GTN bulk analysed with the
+/// continuum tangent, the tangent the closed-form criterion describes.
+fn closed_form_onset(case: &PointCase) -> bool {
+    case.material.model == crate::case::material::ModelKind::Gtn
+        && case
+            .bifurcation
+            .is_some_and(|b| b.tangent == TangentChoice::Continuum)
+}
 /// Run scalars of every point run.
 pub const SCALARS: [&str; 3] = [
     "energy_residual",
@@ -171,6 +185,9 @@ pub fn quantities(case: &PointCase, path: &LoadingPath) -> Quantities {
     );
     if bif {
         q.add(QuantityKind::OnsetOnly, &ONSET_MEASURES);
+    }
+    if closed_form_onset(case) {
+        q.add(QuantityKind::OnsetOnly, &GTN_ONSET_MEASURES);
     }
     q.add(QuantityKind::Scalar, &SCALARS);
     if case.decohesion.is_some() {
@@ -486,7 +503,19 @@ impl Simulate<'_> {
             }
             None => 0,
         };
-        let (onset_row, onset_json) = onset_of(&run, with_crack);
+        let (mut onset_row, mut onset_json) = onset_of(&run, with_crack);
+        if let (Some(row), Some(p), true) = (
+            onset_row.as_mut(),
+            prep.spec.gtn(),
+            closed_form_onset(&prep.case),
+        ) {
+            if let Some(r) = formulas::localization_residual_of_row(p, row) {
+                row.insert("localization_residual".into(), r);
+                if let Some(o) = onset_json.as_object_mut() {
+                    o.insert("localization_residual".into(), json_number(r));
+                }
+            }
+        }
         let l = &run.last.ledger;
         let mut scalars = Row::new();
         scalars.insert("energy_residual".into(), l.residual());

@@ -519,7 +519,7 @@ impl Quantities {
             }
             if kind == QuantityKind::StudyScalar {
                 parts.push(format!(
-                    "{}: spread_<field> and finest_change_<field> of every level field",
+                    "{}: spread_<field>, finest_change_<field> and coarsest_over_finest_<field> of every level field",
                     kind.describe()
                 ));
             } else {

@@ -671,6 +671,8 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             opening: state.opening(),
             sliding: state.sliding(),
             effective_traction: state.effective_traction(),
+            started: state.crack.is_some(),
+            separated: state.crack.as_ref().is_some_and(|c| c.separated),
         })
     }
 

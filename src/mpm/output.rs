@@ -45,9 +45,10 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
 /// ```
 /// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
 /// `dissipated_viscous_per_area`, `half_step_work_per_area` (the ledger's time-centring
-/// term, energy.rs), `max_energy_error`, `interface_gap`, `substepped_updates` and
+/// term, energy.rs), `max_energy_error`, `interface_gap`, `substepped_updates`,
 /// `dissipated_plastic_localized_per_area` (the damage band's, see
-/// [`crate::mpm::study::localized_plastic_dissipation`]).
+/// [`crate::mpm::study::localized_plastic_dissipation`]), `started_cracks` (particles whose
+/// crack has started) and `separated_cracks` (particles whose crack has separated fully).
 /// Absent values (no pullback) are `null`.
 pub fn levels_json(result: &StudyResult) -> Value {
     Value::Array(
@@ -77,6 +78,8 @@ pub fn levels_json(result: &StudyResult) -> Value {
                     "substepped_updates": l.substepped_updates,
                     "dissipated_plastic_localized_per_area":
                         json_number(l.localized_plastic_dissipation),
+                    "started_cracks": l.started_cracks,
+                    "separated_cracks": l.separated_cracks,
                 })
             })
             .collect(),

@@ -37,6 +37,22 @@ pub struct Profile {
     pub decohesion_dissipation: Vec<f64>,
     /// Plastic dissipation of the particle per unit area (J/m²).
     pub plastic_dissipation: Vec<f64>,
+    /// Whether the particle's crack has started (decohesion past its onset).
+    pub crack_started: Vec<bool>,
+    /// Whether the particle's crack has separated fully.
+    pub crack_separated: Vec<bool>,
+}
+
+impl Profile {
+    /// Particles whose crack has started.
+    pub fn started_cracks(&self) -> usize {
+        self.crack_started.iter().filter(|&&c| c).count()
+    }
+
+    /// Particles whose crack has separated fully (each has dissipated exactly G_I, theory D.3).
+    pub fn separated_cracks(&self) -> usize {
+        self.crack_separated.iter().filter(|&&c| c).count()
+    }
 }
 
 /// The result of one level (one cell size, one impact velocity).
@@ -73,6 +89,11 @@ pub struct LevelResult {
     pub body_momentum: [f64; 2],
     /// Final gap between flyer and target (m); positive once they have separated.
     pub interface_gap: f64,
+    /// Particles whose crack has started by the end time ([`Profile::started_cracks`]).
+    pub started_cracks: usize,
+    /// Particles whose crack has separated fully by the end time
+    /// ([`Profile::separated_cracks`]); a started crack that has not separated is partial.
+    pub separated_cracks: usize,
     /// Final-state profiles.
     pub profile: Profile,
 }
@@ -181,6 +202,16 @@ pub fn run_level<B: Behaviour>(
         failed: p.state.iter().map(|s| b.failed(s)).collect(),
         decohesion_dissipation: p.decohesion_dissipation.clone(),
         plastic_dissipation: p.plastic_dissipation.clone(),
+        crack_started: p
+            .state
+            .iter()
+            .map(|s| b.crack_observables(s).is_some_and(|c| c.started))
+            .collect(),
+        crack_separated: p
+            .state
+            .iter()
+            .map(|s| b.crack_observables(s).is_some_and(|c| c.separated))
+            .collect(),
     };
     let localized = localized_plastic_dissipation(&profile, b.porosity(&b.initial_state()));
     Ok(LevelResult {
@@ -199,6 +230,8 @@ pub fn run_level<B: Behaviour>(
         localized_plastic_dissipation: localized,
         body_momentum: [sim.body_momentum(FLYER), sim.body_momentum(TARGET)],
         interface_gap: sim.interface_gap(),
+        started_cracks: profile.started_cracks(),
+        separated_cracks: profile.separated_cracks(),
         profile,
     })
     .map(|mut r| {
@@ -321,7 +354,13 @@ mod tests {
             failed: vec![false; 4],
             decohesion_dissipation: vec![0.0; 4],
             plastic_dissipation: vec![1.0, 2.0, 4.0, 8.0],
+            crack_started: vec![false, true, true, true],
+            crack_separated: vec![false, false, true, false],
         };
+        assert_eq!(
+            (profile.started_cracks(), profile.separated_cracks()),
+            (3, 1)
+        );
         // the band is f > 2 f_0 = 0.02: the last two particles
         assert_eq!(localized_plastic_dissipation(&profile, 0.01), 12.0);
         // a dense material has no band
