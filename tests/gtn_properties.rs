@@ -5,9 +5,16 @@
 //! dissipates σ:Δε_p ≥ 0, and —
 //! wherever the response is smooth — has a consistent tangent equal to central finite
 //! differences of the return map (relative error ≤ 1e-6).
+//! The tangent comparison skips the cases where it has nothing to compare (no root, a failed
+//! point, a neighbour that fails, a non-smooth response); the test counts why each case was
+//! skipped and fails unless at least `MIN_COMPARED_SHARE` of the generated cases compared the
+//! tangent, so that a change that makes the comparison skip everything cannot pass unseen.
 //! References: theory A.2–A.6 (return map and tangent), B.7 (FD tangent check).
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use proptest::prelude::*;
+use proptest::test_runner::{TestCaseError, TestRunner};
 use voidlab::elasticity::IsotropicElasticity;
 use voidlab::error::MaterialError;
 use voidlab::gtn::*;
@@ -84,9 +91,35 @@ struct Check {
     params: GtnParameters,
 }
 
+/// What the tangent comparison of one case did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tangent {
+    /// The tangent was compared with central differences (and matched).
+    Compared,
+    /// The last step has no implicit root, so no tangent.
+    NoRoot,
+    /// The last step ends failed (f* ≥ f_u): no stress to difference.
+    Failed,
+    /// A neighbour of the differences fails or errs.
+    NeighbourFailed,
+    /// The differences show a kink or a jump within 4h (elastic/plastic switch, coalescence,
+    /// void closure).
+    NotSmooth,
+}
+
+impl Tangent {
+    const ALL: [Tangent; 5] = [
+        Tangent::Compared,
+        Tangent::NoRoot,
+        Tangent::Failed,
+        Tangent::NeighbourFailed,
+        Tangent::NotSmooth,
+    ];
+}
+
 impl BehaviourVisitor for Check {
-    type Output = Result<(), String>;
-    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Result<(), String> {
+    type Output = Result<Tangent, String>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Result<Tangent, String> {
         let p = self.params;
         let scale = p.yield_stress;
         let mut s = b.initial_state();
@@ -148,10 +181,10 @@ impl BehaviourVisitor for Check {
         let mut d = Mandel4::zeros();
         let Ok(u) = b.update(&s, &self.step, Tangents::consistent(&mut d)) else {
             // a step without a root (checked above) has no tangent to compare
-            return Ok(());
+            return Ok(Tangent::NoRoot);
         };
         if b.failed(&u.state) {
-            return Ok(());
+            return Ok(Tangent::Failed);
         }
         // a neighbour that fails or errs has no stress to difference
         let fd = |h: f64| -> Option<Mandel4> {
@@ -167,7 +200,7 @@ impl BehaviourVisitor for Check {
         };
         let h = 1e-7 * self.step.norm().max(1e-4) / 1e-2;
         let (Some(f1), Some(f2), Some(f4)) = (fd(h), fd(2.0 * h), fd(4.0 * h)) else {
-            return Ok(());
+            return Ok(Tangent::NeighbourFailed);
         };
         // Non-smooth responses (elastic/plastic switch, coalescence kink, void closure) are
         // skipped. Central differences of a smooth response err by O(h²), so the differences
@@ -177,13 +210,13 @@ impl BehaviourVisitor for Check {
         // differences grow as h shrinks: detected by their ratio, above rounding noise.
         let (d12, d24) = ((f1 - f2).amax(), (f2 - f4).amax());
         if d12 > 1e-6 * d.amax() || (d12 > 1e-8 * d.amax() && d24 < 2.0 * d12) {
-            return Ok(());
+            return Ok(Tangent::NotSmooth);
         }
         let err = (f1 - d).amax() / d.amax();
         if err > 1e-6 {
             return Err(format!("tangent FD error {err:e}"));
         }
-        Ok(())
+        Ok(Tangent::Compared)
     }
 }
 
@@ -196,28 +229,63 @@ fn config() -> ProptestConfig {
     if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
         config.rng_seed = prop::test_runner::RngSeed::Fixed(0x5eed_2026);
     }
+    // the regression file beside this one, as the `proptest!` macro would use
+    config.source_file = Some(file!());
     config
 }
 
-proptest! {
-    #![proptest_config(config())]
+/// The least share of the generated cases that must compare the tangent. With the fixed seed
+/// 2,988 of 3,018 do (99 %: 5 without a root, 3 failed, 22 not smooth), so 90 % leaves room for
+/// other seeds and still fails if the comparison starts skipping a whole regime.
+const MIN_COMPARED_SHARE: f64 = 0.9;
 
-    #[test]
-    fn random_updates_work(
-        which in 0usize..16,
-        f0_exp in -12.0f64..-0.7,
-        f0_zero in prop::bool::weighted(0.1),
-        backward_euler in prop::bool::ANY,
-        preload in prop::collection::vec(increment(), 0..4),
-        step in increment(),
-    ) {
-        let f0 = if f0_zero { 0.0 } else { 10f64.powf(f0_exp) };
-        let params = parameter_set(which, f0, backward_euler);
-        // f0 above f_c is allowed (coalescence from the start), but must stay below f_u
-        prop_assume!(params.validate().is_ok());
-        let result = dispatch(params, Check { preload, step, params }).unwrap();
-        prop_assert!(result.is_ok(), "{}", result.unwrap_err());
+#[test]
+fn random_updates_work() {
+    let counts: [AtomicUsize; 5] = Default::default();
+    let tally = || {
+        Tangent::ALL
+            .iter()
+            .zip(&counts)
+            .map(|(t, c)| format!("{t:?} {}", c.load(Ordering::Relaxed)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let strategy = (
+        0usize..16,
+        -12.0f64..-0.7,
+        prop::bool::weighted(0.1),
+        prop::bool::ANY,
+        prop::collection::vec(increment(), 0..4),
+        increment(),
+    );
+    let mut runner = TestRunner::new(config());
+    let result = runner.run(
+        &strategy,
+        |(which, f0_exp, f0_zero, backward_euler, preload, step)| {
+            let f0 = if f0_zero { 0.0 } else { 10f64.powf(f0_exp) };
+            let params = parameter_set(which, f0, backward_euler);
+            // f0 above f_c is allowed (coalescence from the start), but must stay below f_u
+            prop_assume!(params.validate().is_ok());
+            match dispatch(params, Check { preload, step, params }).unwrap() {
+                Ok(t) => {
+                    counts[t as usize].fetch_add(1, Ordering::Relaxed);
+                    Ok(())
+                }
+                Err(e) => Err(TestCaseError::fail(e)),
+            }
+        },
+    );
+    let total: usize = counts.iter().map(|c| c.load(Ordering::Relaxed)).sum();
+    let compared = counts[Tangent::Compared as usize].load(Ordering::Relaxed);
+    eprintln!("tangent comparisons of {total} cases: {}", tally());
+    if let Err(e) = result {
+        panic!("{e}\ntangent comparisons: {}", tally());
     }
+    assert!(
+        total > 0 && compared as f64 >= MIN_COMPARED_SHARE * total as f64,
+        "only {compared} of {total} cases compared the tangent (at least {MIN_COMPARED_SHARE} needed): {}",
+        tally()
+    );
 }
 
 #[test]
