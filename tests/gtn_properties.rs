@@ -266,7 +266,16 @@ fn random_updates_work() {
             let params = parameter_set(which, f0, backward_euler);
             // f0 above f_c is allowed (coalescence from the start), but must stay below f_u
             prop_assume!(params.validate().is_ok());
-            match dispatch(params, Check { preload, step, params }).unwrap() {
+            match dispatch(
+                params,
+                Check {
+                    preload,
+                    step,
+                    params,
+                },
+            )
+            .unwrap()
+            {
                 Ok(t) => {
                     counts[t as usize].fetch_add(1, Ordering::Relaxed);
                     Ok(())
