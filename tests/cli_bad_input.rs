@@ -173,7 +173,7 @@ fn missing_reference_file() {
     assert_bad(
         "missingref",
         &text,
-        &["check[1].csv", "does-not-exist.ref", "not found"],
+        &["check.csv", "does-not-exist.ref", "not found"],
     );
 }
 

@@ -1,7 +1,7 @@
 //! Goal: `voidlab cost` reruns a case on a geometric ladder of step counts, writes cost.csv with
 //! the interface columns, cost.json and the work–precision plot, and measures the convergence
 //! order against the case's own reference: backward Euler on the exact hydrostatic path of
-//! theory B.2 converges at first order (issue 7 §1).
+//! theory B.2 converges at first order.
 
 use std::process::Command;
 
@@ -20,11 +20,15 @@ fn cost_measures_first_order_for_backward_euler() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("cost.csv")).unwrap();
-    assert_eq!(csv.lines().next(), Some("steps,wall_seconds,error"));
+    assert_eq!(csv.lines().next(), Some("steps,wall_seconds,error,status"));
     let rows: Vec<Vec<f64>> = csv
         .lines()
         .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .map(|l| {
+            let (numbers, status) = l.rsplit_once(',').unwrap();
+            assert_eq!(status, "ok");
+            numbers.split(',').map(|v| v.parse().unwrap()).collect()
+        })
         .collect();
     assert!(rows.len() >= 5);
     // error falls monotonically with the steps

@@ -122,6 +122,29 @@ pub fn parameter_error(file: &Path, e: &ParameterError) -> CaseError {
     )
 }
 
+/// A failure found only when the run meets it that is still bad input, not a numerical
+/// failure: a parameter out of range, or a local snap-back (L_e above the D.4 limit, which no
+/// step cut can cure). `None` for every other failure.
+pub fn input_error_of(file: &Path, failure: &crate::driver::StepFailure) -> Option<CaseError> {
+    match failure {
+        crate::driver::StepFailure::Material(e) => material_input_error(file, e),
+        _ => None,
+    }
+}
+
+/// [`input_error_of`] for a kernel error.
+pub fn material_input_error(file: &Path, e: &crate::error::MaterialError) -> Option<CaseError> {
+    match e {
+        crate::error::MaterialError::Parameter(p) => Some(parameter_error(file, p)),
+        crate::error::MaterialError::SnapBack { .. } => Some(CaseError::key(
+            file,
+            "decohesion.effective_length",
+            e.to_string(),
+        )),
+        _ => None,
+    }
+}
+
 /// Validates `[material]` and `[decohesion]` into a [`MaterialSpec`].
 ///
 /// `tangent` is the `[bifurcation]` tangent choice (continuum when absent), used by the

@@ -456,6 +456,11 @@ pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<Chec
 pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<CaseOutcome, AppError> {
     let start = Instant::now();
     let result = simulate(m, &m.case.scene, options.deadline(start))?;
+    if let Some(mpm::MpmError::Material { error, .. }) = &result.incomplete {
+        if let Some(bad) = build::material_input_error(&m.file, error) {
+            return Err(AppError::Case(bad));
+        }
+    }
     let status = match &result.incomplete {
         None => RunStatus::Complete,
         Some(e) => RunStatus::Incomplete {

@@ -496,6 +496,11 @@ impl Simulate<'_> {
             ControlFlow::Continue(())
         });
         progress.finish();
+        if let RunEnd::Incomplete(e) = &run.end {
+            if let Some(bad) = build::input_error_of(&prep.file, &e.failure) {
+                return Err(AppError::Case(bad));
+            }
+        }
         let rows_written = match csv {
             Some(mut c) => {
                 selector.finish(&mut c);
