@@ -1,0 +1,10 @@
+//! The localization analysis against closed forms and its own cost.
+//!
+//! Each module opens with its goal and its reference.
+
+mod cost;
+mod gtn;
+mod gtn_kernel;
+mod j2;
+mod plane;
+mod rudnicki_rice;

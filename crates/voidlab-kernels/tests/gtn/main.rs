@@ -1,0 +1,9 @@
+//! The GTN kernel against closed forms, MFront's references, finite differences and random properties.
+//!
+//! Each module opens with its goal and its reference.
+
+mod closed_form;
+mod hard_cases;
+mod mfront;
+mod properties;
+mod tangent;

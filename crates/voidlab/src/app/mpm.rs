@@ -1,0 +1,621 @@
+//! `kind = "mpm"`: the flyer-plate mesh study on the verified kernels.
+//!
+//! The behaviour of each level is the case's material (GTN or elastic), wrapped in
+//! decohesion when `[decohesion]` is present, with `L_e = h / particles_per_cell` and the
+//! bifurcation analysis restricted to the bar normal e1 (a 1-D bar can only open planes normal
+//! to its axis; theory D.1, E.4).
+//!
+//! Checks read per-level fields (`level = i`, negative from the finest; without `level` the
+//! worst level is reported) or study scalars:
+//! ```text
+//! spread_<field>               = (max − min)/|mean| over the levels
+//! finest_change_<field>        = |f(finest) − f(second finest)| / |f(finest)|
+//! coarsest_over_finest_<field> = f(coarsest) / f(finest)
+//! ```
+//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`.
+
+use std::any::Any;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::build::{self, MaterialSpec};
+use super::progress::Progress;
+use super::{AppError, CaseOutcome, RunOptions, RunStatus, SummaryHead};
+use crate::case::check::{validate_checks, Quantities, QuantityKind};
+use crate::case::material::TriggerKind;
+use crate::case::{
+    self, build_checks, CaseError, Check, CheckConfig, DecohesionConfig, Kind, MaterialConfig,
+    OutputConfig, TangentChoice,
+};
+use crate::checks::{self, CheckOutcome, Row};
+use crate::formulas;
+use crate::report;
+use voidlab_kernels::error::MaterialError;
+use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
+use voidlab_sim::mpm::{self, Scene, StudyResult};
+
+/// A `kind = "mpm"` case.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MpmCase {
+    /// Always `"mpm"`.
+    pub kind: String,
+    /// Free text.
+    #[serde(default)]
+    pub title: String,
+    /// The material (density required).
+    pub material: MaterialConfig,
+    /// Decohesion (optional effect); `effective_length` is derived from the particle size.
+    pub decohesion: Option<DecohesionConfig>,
+    /// The scene.
+    pub scene: crate::case::scene::SceneConfig,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputConfig,
+    /// Checks.
+    #[serde(default)]
+    pub check: Vec<CheckConfig>,
+}
+
+/// A validated MPM case.
+#[derive(Debug, Clone)]
+pub struct PreparedMpm {
+    /// The case file.
+    pub file: PathBuf,
+    /// The parsed tables.
+    pub case: MpmCase,
+    /// The material (decohesion geometry filled in per level).
+    pub spec: MaterialSpec,
+    /// The validated scene.
+    pub scene: Scene,
+    /// ρ.
+    pub density: f64,
+    /// The checks.
+    pub checks: Vec<Check>,
+}
+
+/// Parses and validates an MPM case.
+pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
+    let case: MpmCase = case::parse_toml(file, text)?;
+    if let Some(d) = &case.decohesion {
+        if d.effective_length.is_some() {
+            return Err(CaseError::key(file, "decohesion.effective_length", "is derived by the MPM from the particle size (L_e = h / particles_per_cell); remove it"));
+        }
+        match (d.trigger, d.normal) {
+            (TriggerKind::Bifurcation, Some(_)) => {
+                return Err(CaseError::key(
+                    file,
+                    "decohesion.normal",
+                    "is the bar axis e1 for the bifurcation trigger in the 1-D MPM; remove it",
+                ));
+            }
+            (TriggerKind::Prescribed, Some(n)) if n[1] != 0.0 || n[2] != 0.0 || n[0] == 0.0 => {
+                return Err(CaseError::key(
+                    file,
+                    "decohesion.normal",
+                    "must be the bar axis [1, 0, 0] in the 1-D MPM",
+                ));
+            }
+            _ => {}
+        }
+    }
+    let spec = build::material_spec(
+        file,
+        &case.material,
+        case.decohesion.as_ref(),
+        TangentChoice::Continuum,
+        false,
+    )?;
+    let density = case.material.density(file)?;
+    let scene = case.scene.scene();
+    scene.validate().map_err(|e| {
+        CaseError::key(
+            file,
+            format!("scene.{}", e.name),
+            format!(
+                "{} is outside the allowed range {}",
+                voidlab_kernels::error::show(e.value),
+                e.allowed
+            ),
+        )
+    })?;
+    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    let n = scene.cell_sizes.len() * scene.velocities().len();
+    for (i, (cfg, c)) in case.check.iter().zip(&checks).enumerate() {
+        if matches!(c.reference, case::Reference::Table { .. }) {
+            return Err(cfg.error(
+                file,
+                text,
+                i,
+                "csv",
+                "MPM checks take a `value` or a `formula`",
+            ));
+        }
+        if let Some(l) = c.level {
+            if l >= n as i64 || l < -(n as i64) {
+                return Err(cfg.error(
+                    file,
+                    text,
+                    i,
+                    "level",
+                    format!(
+                        "{l} is outside the allowed range [{}, {}]",
+                        -(n as i64),
+                        n - 1
+                    ),
+                ));
+            }
+        }
+    }
+    validate_checks(
+        file,
+        text,
+        &case.check,
+        &checks,
+        &quantities(&spec),
+        &|f, q| formulas::supports(&spec, f, q),
+    )?;
+    Ok(PreparedMpm {
+        file: file.to_path_buf(),
+        case,
+        spec,
+        scene,
+        density,
+        checks,
+    })
+}
+
+/// The per-level fields of an MPM study (the `levels` entries of summary.json and the
+/// measures derived from them), which checks may read.
+pub const LEVEL_FIELDS: [&str; 24] = [
+    "cell_size",
+    "particles",
+    "steps",
+    "wall_seconds",
+    "final_free_surface_velocity",
+    "pullback_velocity",
+    "spall_strength",
+    "dissipated_plastic_per_area",
+    "dissipated_decohesion_per_area",
+    "energy_error",
+    "impact_velocity",
+    "effective_length",
+    "max_free_surface_velocity",
+    "dissipated_viscous_per_area",
+    "half_step_work_per_area",
+    "max_energy_error",
+    "interface_gap",
+    "substepped_updates",
+    "dissipated_plastic_localized_per_area",
+    "started_cracks",
+    "separated_cracks",
+    "dissipated_per_area",
+    "plateau_free_surface_velocity",
+    "arrival_time",
+];
+
+/// Level fields of an elastic impact only (model = "elastic", no decohesion), whose exact
+/// solution is known (theory E.1, E.3): `arrival_time_error` =
+/// |arrival_time − h_t/c_L|/(h_t/c_L), against formula `elastic_arrival_time`.
+pub const ELASTIC_LEVEL_FIELDS: [&str; 1] = ["arrival_time_error"];
+
+/// The prefixes of the study scalars, one of each per level field.
+pub const STUDY_PREFIXES: [&str; 3] = ["spread_", "finest_change_", "coarsest_over_finest_"];
+
+/// Whether the material is an elastic impact, for [`ELASTIC_LEVEL_FIELDS`].
+fn elastic_impact(spec: &MaterialSpec) -> bool {
+    spec.gtn().is_none() && spec.decohesion.is_none()
+}
+
+/// What an MPM case produces, for its checks: level fields and the study scalars across
+/// levels (`spread_<field>`, `finest_change_<field>`, `coarsest_over_finest_<field>`). No
+/// `at`: a level's fields are its end state.
+pub fn quantities(spec: &MaterialSpec) -> Quantities {
+    let mut q = Quantities {
+        allowed_at: Some(&["end"]),
+        ..Default::default()
+    };
+    let mut fields: Vec<&str> = LEVEL_FIELDS.to_vec();
+    if elastic_impact(spec) {
+        fields.extend(ELASTIC_LEVEL_FIELDS);
+    }
+    q.add(QuantityKind::LevelField, &fields);
+    let study: Vec<String> = fields
+        .iter()
+        .flat_map(|f| STUDY_PREFIXES.iter().map(move |p| format!("{p}{f}")))
+        .collect();
+    q.add(QuantityKind::StudyScalar, &study);
+    q
+}
+
+/// Hands the concrete behaviour back as `Any`, so that the behaviour of each level (same type,
+/// other L_e) can be rebuilt through the same dispatch.
+struct ToAny;
+
+impl BehaviourVisitor for ToAny {
+    type Output = Box<dyn Any>;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Box<dyn Any> {
+        Box::new(b)
+    }
+}
+
+struct RunStudy<'a> {
+    m: &'a PreparedMpm,
+    scene: &'a Scene,
+    deadline: Option<Instant>,
+}
+
+impl BehaviourVisitor for RunStudy<'_> {
+    type Output = Result<StudyResult, AppError>;
+    fn visit<B: Behaviour + Clone + 'static>(self, _first: B) -> Self::Output {
+        let (m, scene) = (self.m, self.scene);
+        let make = |h: f64| -> Result<B, MaterialError> {
+            let spec = level_spec(m, scene, h);
+            let any = build::dispatch(&spec, ToAny)?;
+            any.downcast::<B>()
+                .map(|b| *b)
+                .map_err(|_| MaterialError::NonFinite("behaviour type of an MPM level"))
+        };
+        let levels = scene.cell_sizes.len() * scene.velocities().len();
+        let progress = Progress::new(1000 * levels as u64, "MPM levels");
+        let deadline = self.deadline;
+        let result = mpm::run_study_observed(scene, m.density, make, &mut |p| {
+            progress.set_message(&format!(
+                "level {}/{}: v = {} m/s, h = {:e} m",
+                p.level + 1,
+                p.levels,
+                p.impact_velocity,
+                p.cell_size
+            ));
+            progress.set(1000 * p.level as u64 + (1000.0 * p.fraction) as u64);
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        progress.finish();
+        result.map_err(|e| AppError::Run {
+            file: m.file.clone(),
+            message: e.to_string(),
+        })
+    }
+}
+
+fn level_spec(m: &PreparedMpm, scene: &Scene, h: f64) -> MaterialSpec {
+    m.spec
+        .with_decohesion_geometry(scene.effective_length(h), Some(Vector3::x()))
+}
+
+/// Runs the study for `scene` (the case's own, or a refined one for `voidlab cost`); the
+/// levels stop at `deadline`, if any. A level that fails ends the study, and the result
+/// keeps the levels before it ([`StudyResult::incomplete`]).
+pub fn simulate(
+    m: &PreparedMpm,
+    scene: &Scene,
+    deadline: Option<Instant>,
+) -> Result<StudyResult, AppError> {
+    let h0 = scene.cell_sizes.first().copied().unwrap_or(1e-3);
+    build::dispatch(&level_spec(m, scene, h0), RunStudy { m, scene, deadline })
+        .map_err(|e| AppError::Case(build::parameter_error(&m.file, &e)))?
+}
+
+/// The row a formula reads on an MPM level: the level's fields plus the scene
+/// (`target_thickness`, `flyer_thickness`, `end_time`) and the `density`.
+pub fn formula_row(scene: &Scene, density: f64, row: &Row) -> Row {
+    let mut r = row.clone();
+    r.insert("target_thickness".into(), scene.target_thickness);
+    r.insert("flyer_thickness".into(), scene.flyer_thickness);
+    r.insert("end_time".into(), scene.end_time);
+    r.insert("density".into(), density);
+    r
+}
+
+/// One row of numbers per level: the `levels` entries of summary.json, `dissipated_per_area`
+/// (plastic + decohesion), the elastic-pulse measures `plateau_free_surface_velocity` and
+/// `arrival_time` and, for an elastic impact, `arrival_time_error` against the exact h_t/c_L.
+pub fn level_rows(result: &StudyResult, spec: &MaterialSpec) -> Vec<Row> {
+    let Value::Array(levels) = crate::mpm_output::levels_json(result) else {
+        return Vec::new();
+    };
+    levels
+        .iter()
+        .zip(&result.levels)
+        .map(|(v, l)| {
+            let mut row: Row = v
+                .as_object()
+                .map(|o| {
+                    o.iter()
+                        .filter_map(|(k, x)| x.as_f64().map(|x| (k.clone(), x)))
+                        .collect()
+                })
+                .unwrap_or_default();
+            if let (Some(p), Some(d)) = (
+                row.get("dissipated_plastic_per_area"),
+                row.get("dissipated_decohesion_per_area"),
+            ) {
+                row.insert("dissipated_per_area".into(), p + d);
+            }
+            // The elastic pulse: plateau = median u_fs over the middle half of the pulse
+            // duration 2 h_f/c_L after the arrival; arrival = the first recorded time at which
+            // u_fs reaches half the plateau (no interpolation between records).
+            let tau = 2.0 * result.scene.flyer_thickness / result.wave_speed;
+            let t_wave = result.scene.target_thickness / result.wave_speed;
+            let mut mid: Vec<f64> = l
+                .free_surface
+                .iter()
+                .filter(|p| p.0 >= t_wave + 0.25 * tau && p.0 <= t_wave + 0.75 * tau)
+                .map(|p| p.1)
+                .collect();
+            if !mid.is_empty() {
+                mid.sort_by(f64::total_cmp);
+                let plateau = mid[mid.len() / 2];
+                row.insert("plateau_free_surface_velocity".into(), plateau);
+                if let Some(&(t, _)) = l
+                    .free_surface
+                    .iter()
+                    .find(|p| p.1 >= 0.5 * plateau && plateau > 0.0)
+                {
+                    row.insert("arrival_time".into(), t);
+                }
+            }
+            if elastic_impact(spec) {
+                if let Some(t) = row.get("arrival_time").copied() {
+                    let exact = formulas::evaluate(
+                        spec,
+                        "elastic_arrival_time",
+                        "arrival_time",
+                        &formula_row(&result.scene, result.density, &row),
+                    );
+                    if let Ok(exact) = exact {
+                        row.insert("arrival_time_error".into(), (t - exact).abs() / exact);
+                    }
+                }
+            }
+            row
+        })
+        .collect()
+}
+
+/// Study scalars across levels: `spread_<field>`, `finest_change_<field>` and
+/// `coarsest_over_finest_<field>`, for every field that every level has.
+pub fn study_scalars(rows: &[Row]) -> Row {
+    let mut s = Row::new();
+    let Some(first) = rows.first() else { return s };
+    for k in first.keys() {
+        let v: Vec<f64> = rows.iter().filter_map(|r| r.get(k).copied()).collect();
+        if v.len() != rows.len() || v.is_empty() {
+            continue;
+        }
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        s.insert(format!("spread_{k}"), (hi - lo) / mean.abs());
+        if v.len() >= 2 {
+            let (f, g) = (v[v.len() - 1], v[v.len() - 2]);
+            s.insert(format!("finest_change_{k}"), (f - g).abs() / f.abs());
+            s.insert(format!("coarsest_over_finest_{k}"), v[0] / f);
+        }
+    }
+    s
+}
+
+/// Evaluates the checks: per level (`level`), worst level (level field without `level`), or scalar.
+pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<CheckOutcome> {
+    let f = |name: &str, quantity: &str, row: &Row| {
+        let row = formula_row(&m.scene, m.density, row);
+        formulas::evaluate(&m.spec, name, quantity, &row)
+    };
+    let one = |c: &Check, row: &Row| checks::evaluate_row(c, row, &f);
+    m.checks
+        .iter()
+        .map(|c| {
+            if let Some(l) = c.level {
+                let i = if l < 0 { rows.len() as i64 + l } else { l };
+                let Some(row) = usize::try_from(i).ok().and_then(|i| rows.get(i)) else {
+                    return CheckOutcome::failed(
+                        c,
+                        format!("level {l} was not run ({} levels finished)", rows.len()),
+                    );
+                };
+                let i = i as usize;
+                let mut o = one(c, row);
+                o.note = format!(
+                    "level {i} (cell size {:e} m)",
+                    rows[i].get("cell_size").copied().unwrap_or(f64::NAN)
+                );
+                return o;
+            }
+            if rows.first().is_some_and(|r| r.contains_key(&c.quantity)) {
+                let mut worst: Option<(usize, CheckOutcome)> = None;
+                for (i, r) in rows.iter().enumerate() {
+                    let o = one(c, r);
+                    let worse = worst.as_ref().is_none_or(|(_, w)| {
+                        (!o.pass && w.pass)
+                            || (o.pass == w.pass && (o.error > w.error || o.error.is_nan()))
+                    });
+                    if worse {
+                        worst = Some((i, o));
+                    }
+                }
+                let (i, mut o) = worst.expect("at least one level");
+                o.note = format!("worst of {} levels: level {i}", rows.len());
+                return o;
+            }
+            one(c, scalars)
+        })
+        .collect()
+}
+
+/// Runs a validated MPM case, writing its results into `out`. A level that fails ends the
+/// study: the levels before it are written, and the run is incomplete (exit 2).
+pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<CaseOutcome, AppError> {
+    let start = Instant::now();
+    let result = simulate(m, &m.scene, options.deadline(start))?;
+    if let Some(mpm::MpmError::Material { error, .. }) = &result.incomplete {
+        if let Some(bad) = build::material_input_error(&m.file, error) {
+            return Err(AppError::Case(bad));
+        }
+    }
+    let status = match &result.incomplete {
+        None => RunStatus::Complete,
+        Some(e) => RunStatus::Incomplete {
+            reason: format!(
+                "level {} of {}: {e}",
+                result.levels.len() + 1,
+                m.scene.cell_sizes.len() * m.scene.velocities().len()
+            ),
+            last_converged_time: None,
+        },
+    };
+    let levels = crate::mpm_output::write_outputs(out, &result)?;
+    let rows = level_rows(&result, &m.spec);
+    let scalars = study_scalars(&rows);
+    let outcomes = status.gate(evaluate_checks(m, &rows, &scalars));
+    let mut effects: Vec<String> = result.effects.iter().map(|s| s.to_string()).collect();
+    effects.push("plots".into());
+    let steps: usize = result.levels.iter().map(|l| l.steps).sum();
+    let mut summary = SummaryHead {
+        file: &m.file,
+        kind: Kind::Mpm,
+        title: &m.case.title,
+        effects: &effects,
+        steps,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    }
+    .fields(&outcomes, &status);
+    summary.insert("levels".into(), levels);
+    summary.insert(
+        "study".into(),
+        Value::Object(
+            scalars
+                .iter()
+                .map(|(k, v)| (k.clone(), report::json_number(*v)))
+                .collect(),
+        ),
+    );
+    let value = Value::Object(summary);
+    report::write_json(&out.join("summary.json"), &value)?;
+    Ok(CaseOutcome {
+        file: m.file.clone(),
+        kind: Kind::Mpm,
+        checks: outcomes,
+        summary: value,
+        status,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CASE: &str = r#"
+        kind = "mpm"
+        [material]
+        model = "elastic"
+        young = 207e9
+        poisson = 0.3
+        density = 7850
+        [scene]
+        flyer_thickness = 0.002
+        target_thickness = 0.004
+        impact_velocity = 100
+        end_time = 1.6e-6
+        particles_per_cell = 2
+        cell_sizes = [1e-3, 5e-4]
+        cfl = 0.5
+        [[check]]
+        name = "arrival"
+        quantity = "arrival_time"
+        level = -1
+        formula = "elastic_arrival_time"
+        tolerance = 0.5
+        [[check]]
+        name = "gap"
+        quantity = "interface_gap"
+        formula = "elastic_interface_gap"
+        relative = false
+        tolerance = 1
+    "#;
+
+    fn study() -> (PreparedMpm, StudyResult) {
+        let m = prepare(Path::new("c.toml"), CASE).unwrap();
+        let r = simulate(&m, &m.scene, None).unwrap();
+        (m, r)
+    }
+
+    #[test]
+    fn level_fields_work() {
+        // Every numeric key of summary.json's levels is a level field a check may read, and
+        // every key of the rows and study scalars is a quantity of the case.
+        let (m, r) = study();
+        let Value::Array(levels) = crate::mpm_output::levels_json(&r) else {
+            panic!("levels_json is not an array");
+        };
+        for level in &levels {
+            for (k, v) in level.as_object().unwrap() {
+                if v.is_number() {
+                    assert!(
+                        LEVEL_FIELDS.contains(&k.as_str()),
+                        "{k} is not in LEVEL_FIELDS"
+                    );
+                }
+            }
+        }
+        let q = quantities(&m.spec);
+        let rows = level_rows(&r, &m.spec);
+        for row in &rows {
+            for k in row.keys() {
+                assert_eq!(q.kind_of(k), Some(QuantityKind::LevelField), "{k}");
+            }
+            assert!(row.contains_key("arrival_time_error"));
+            assert_eq!(row["started_cracks"], 0.0);
+            assert_eq!(row["separated_cracks"], 0.0);
+        }
+        let scalars = study_scalars(&rows);
+        for k in scalars.keys() {
+            assert_eq!(q.kind_of(k), Some(QuantityKind::StudyScalar), "{k}");
+        }
+        let ratio = scalars["coarsest_over_finest_cell_size"];
+        assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
+        // The formulas read the scene: arrival h_t/c_L, gap v (t_end − 2 h_t/c_L).
+        let outcomes = evaluate_checks(&m, &rows, &scalars);
+        let c = (207e9 * 0.7 / (1.3 * 0.4) / 7850.0_f64).sqrt();
+        assert!(
+            (outcomes[0].reference - 0.004 / c).abs() < 1e-18,
+            "{outcomes:?}"
+        );
+        let gap = 100.0 * (1.6e-6 - 0.008 / c);
+        assert!((outcomes[1].reference - gap).abs() < 1e-15, "{outcomes:?}");
+        assert!(outcomes.iter().all(|o| o.pass), "{outcomes:?}");
+    }
+
+    #[test]
+    fn level_fields_handle_errors() {
+        // arrival_time_error exists only for an elastic impact; a GTN case asking for it is
+        // bad input, and so are the elastic formulas.
+        let gtn = CASE.replace(
+            "model = \"elastic\"",
+            "model = \"gtn\"\nyield_stress = 207e6\nporosity = 0.01",
+        );
+        let asks = |q: &str| {
+            gtn.replace(
+                "quantity = \"arrival_time\"",
+                &format!("quantity = \"{q}\""),
+            )
+            .replace("formula = \"elastic_arrival_time\"", "value = 1")
+        };
+        let e = prepare(Path::new("c.toml"), &asks("arrival_time_error")).unwrap_err();
+        assert!(e.to_string().contains("not a quantity"), "{e}");
+        let e = prepare(Path::new("c.toml"), &gtn).unwrap_err();
+        assert!(e.to_string().contains("needs model = \"elastic\""), "{e}");
+    }
+}

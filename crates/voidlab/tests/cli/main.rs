@@ -1,0 +1,7 @@
+//! The command line: bad input, verdicts and run endings, cost studies.
+//!
+//! Each module opens with its goal and its reference.
+
+mod bad_input;
+mod cost;
+mod verdicts;
