@@ -6,7 +6,7 @@
 
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
-use crate::material::{Behaviour, Tangents, Update};
+use crate::material::{AsIncrement, Behaviour, Tangents, Update};
 use crate::tensor::Mandel;
 
 /// Linear elastic behaviour; its state is the stress alone.
@@ -41,9 +41,10 @@ impl Behaviour for Elastic {
     fn update(
         &self,
         state: &Mandel,
-        strain_increment: &Mandel,
+        increment: &impl AsIncrement,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<Mandel>, MaterialError> {
+        let strain_increment = &increment.as_increment().strain;
         if !crate::tensor::is_finite(strain_increment) {
             return Err(MaterialError::NonFinite("strain increment"));
         }

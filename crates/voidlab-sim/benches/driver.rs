@@ -18,7 +18,7 @@ use voidlab_kernels::material::{Behaviour, BehaviourVisitor, TangentRequest};
 use voidlab_kernels::tensor::Mandel;
 use voidlab_sim::driver::{
     run_path, solve_step, Control, LoadingPath, LocalizationProbe, LocalizationSample, NoProbe,
-    SolverSettings,
+    SolverSettings, StepStart,
 };
 
 const STEPS: usize = 1000;
@@ -70,12 +70,17 @@ impl BehaviourVisitor for Bench<'_> {
                 let mut rate = Mandel::zeros();
                 for t in p.step_times() {
                     let guess = strain + rate * (1.0 / STEPS as f64);
+                    let start = StepStart {
+                        state: &state,
+                        strain: &strain,
+                        time: t - 1.0 / STEPS as f64,
+                    };
                     let s = solve_step(
                         &b,
-                        &state,
-                        &strain,
+                        &start,
                         &guess,
                         &p.targets(t),
+                        1.0 / STEPS as f64,
                         &settings,
                         TangentRequest::NONE,
                     )

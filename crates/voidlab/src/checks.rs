@@ -651,6 +651,7 @@ mod tests {
             compare: Compare::Equal,
             group: CheckGroup::Reference,
             source: String::new(),
+            kind: Default::default(),
         }
     }
 

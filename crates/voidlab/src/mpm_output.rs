@@ -17,10 +17,11 @@
 
 use std::path::Path;
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
+use crate::app::levels::LevelSummary;
 use crate::report::plot::{write_line_plot, LinePlot, Series};
-use crate::report::{json_number, ReportError, Table};
+use crate::report::{ReportError, Table};
 use voidlab_sim::mpm::study::{LevelResult, StudyResult};
 
 fn is_sweep(result: &StudyResult) -> bool {
@@ -36,58 +37,12 @@ fn label(result: &StudyResult, level: &LevelResult) -> String {
     }
 }
 
-/// The `levels` entries of `summary.json`, one per level.
-///
-/// ```text
-/// cell_size, particles, steps, wall_seconds, final_free_surface_velocity,
-/// pullback_velocity, spall_strength (½ ρ c_L Δu_fs), dissipated_plastic_per_area,
-/// dissipated_decohesion_per_area, energy_error
-/// ```
-/// plus `impact_velocity`, `effective_length`, `max_free_surface_velocity`,
-/// `dissipated_viscous_per_area`, `half_step_work_per_area` (the ledger's time-centring
-/// term, energy.rs), `max_energy_error`, `interface_gap`, `substepped_updates`,
-/// `dissipated_plastic_localized_per_area` (the damage band's, see
-/// [`voidlab_sim::mpm::study::localized_plastic_dissipation`]), `started_cracks` (particles whose
-/// crack has started) and `separated_cracks` (particles whose crack has separated fully).
-/// Absent values (no pullback) are `null`.
-pub fn levels_json(result: &StudyResult) -> Value {
-    Value::Array(
-        result
-            .levels
-            .iter()
-            .map(|l| {
-                let opt = |x: Option<f64>| x.map(json_number).unwrap_or(Value::Null);
-                json!({
-                    "cell_size": json_number(l.cell_size),
-                    "particles": l.particles,
-                    "steps": l.steps,
-                    "wall_seconds": json_number(l.wall_seconds),
-                    "final_free_surface_velocity": json_number(l.signal.final_velocity),
-                    "pullback_velocity": opt(l.signal.pullback_velocity),
-                    "spall_strength": opt(l.signal.spall_strength),
-                    "dissipated_plastic_per_area": json_number(l.ledger.plastic),
-                    "dissipated_decohesion_per_area": json_number(l.ledger.decohesion),
-                    "energy_error": json_number(l.ledger.error()),
-                    "impact_velocity": json_number(l.impact_velocity),
-                    "effective_length": json_number(l.effective_length),
-                    "max_free_surface_velocity": json_number(l.signal.max_velocity),
-                    "dissipated_viscous_per_area": json_number(l.ledger.viscous),
-                    "half_step_work_per_area": json_number(l.ledger.half_step_work),
-                    "max_energy_error": json_number(l.max_energy_error),
-                    "interface_gap": json_number(l.interface_gap),
-                    "substepped_updates": l.substepped_updates,
-                    "dissipated_plastic_localized_per_area":
-                        json_number(l.localized_plastic_dissipation),
-                    "started_cracks": l.started_cracks,
-                    "separated_cracks": l.separated_cracks,
-                })
-            })
-            .collect(),
-    )
-}
-
 /// Writes every MPM output into `dir` and returns the `levels` array for `summary.json`.
-pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportError> {
+pub fn write_outputs(
+    dir: &Path,
+    result: &StudyResult,
+    levels: &[LevelSummary],
+) -> Result<Value, ReportError> {
     let sweep = is_sweep(result);
     let mut columns = vec!["cell_size", "time", "velocity"];
     if sweep {
@@ -192,7 +147,9 @@ pub fn write_outputs(dir: &Path, result: &StudyResult) -> Result<Value, ReportEr
         &|l, i| l.profile.stress[i] * 1e-6,
     )?;
     write_line_plot(&dir.join("dissipation_per_area"), &dissipation_plot(result))?;
-    Ok(levels_json(result))
+    Ok(Value::Array(
+        levels.iter().map(LevelSummary::to_json).collect(),
+    ))
 }
 
 /// A scalar of a level, such as one term of its energy ledger.
@@ -280,11 +237,18 @@ mod tests {
         .unwrap()
     }
 
+    fn summaries(r: &StudyResult) -> Vec<LevelSummary> {
+        r.levels
+            .iter()
+            .map(|l| LevelSummary::of(r, l, None))
+            .collect()
+    }
+
     #[test]
     fn write_outputs_works() {
         let r = study();
         let dir = std::env::temp_dir().join(format!("voidlab-mpm-out-{}", std::process::id()));
-        let levels = write_outputs(&dir, &r).unwrap();
+        let levels = write_outputs(&dir, &r, &summaries(&r)).unwrap();
         for f in [
             "free_surface_velocity.csv",
             "free_surface_velocity.png",
@@ -369,7 +333,7 @@ mod tests {
         let r = study();
         let file = std::env::temp_dir().join(format!("voidlab-mpm-blocker-{}", std::process::id()));
         std::fs::write(&file, b"x").unwrap();
-        let e = write_outputs(&file.join("sub"), &r).unwrap_err();
+        let e = write_outputs(&file.join("sub"), &r, &summaries(&r)).unwrap_err();
         assert!(e.to_string().contains("voidlab-mpm-blocker"), "{e}");
         let _ = std::fs::remove_file(&file);
     }

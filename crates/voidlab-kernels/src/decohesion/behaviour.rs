@@ -17,7 +17,8 @@ use super::traction::{decompose, effective_traction, effective_traction_gradient
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{MaterialError, ParameterError};
 use crate::material::{
-    Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents, Update,
+    AsIncrement, Behaviour, BehaviourVisitor, DissipationChannel, Increment, TangentRequest,
+    TangentStore, Tangents, Update,
 };
 use crate::tensor::{self, Mandel, Mandel4};
 use nalgebra::Vector3;
@@ -456,6 +457,7 @@ fn cracked_update<S>(
     Update {
         plastic_dissipation,
         decohesion_dissipation: cu.dissipation,
+        creep_dissipation: 0.0,
         state: DecoheringState {
             bulk,
             crack: Some(cu.crack),
@@ -466,6 +468,15 @@ fn cracked_update<S>(
         },
     }
 }
+
+/// The crack's variables of a decohering behaviour, after the bulk's.
+pub const CRACK_VARIABLES: [&str; 5] = [
+    "opening",
+    "sliding",
+    "effective_traction",
+    "crack_started",
+    "crack_separated",
+];
 
 /// Iterations allowed to locate the onset fraction within a step.
 const ONSET_ITERATIONS: usize = 80;
@@ -508,9 +519,11 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
     fn update(
         &self,
         state: &Self::State,
-        strain_increment: &Mandel,
+        increment: &impl AsIncrement,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<Self::State>, MaterialError> {
+        let increment = increment.as_increment();
+        let strain_increment = &increment.strain;
         if !tensor::is_finite(strain_increment) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
@@ -544,7 +557,11 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
          -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
             let u = self.bulk.update(
                 &state.bulk,
-                &(fraction * strain_increment),
+                &Increment::new(
+                    fraction * strain_increment,
+                    increment.time,
+                    fraction * increment.dt,
+                ),
                 store.slots(bulk_request),
             )?;
             let stress = self.bulk.stress(&u.state);
@@ -565,6 +582,7 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             return Ok(Update {
                 plastic_dissipation: full.plastic_dissipation,
                 decohesion_dissipation: 0.0,
+                creep_dissipation: full.creep_dissipation,
                 state: DecoheringState {
                     bulk: full.state,
                     crack: None,
@@ -636,12 +654,41 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         state.stress
     }
 
-    fn porosity(&self, state: &Self::State) -> f64 {
-        self.bulk.porosity(&state.bulk)
+    /// The bulk's variables, then `opening`, `sliding`, `effective_traction`,
+    /// `crack_started` and `crack_separated` (1 or 0).
+    fn variables(&self) -> Vec<String> {
+        let mut v = self.bulk.variables();
+        v.extend(CRACK_VARIABLES.iter().map(|s| s.to_string()));
+        v
     }
 
-    fn matrix_plastic_strain(&self, state: &Self::State) -> f64 {
-        self.bulk.matrix_plastic_strain(&state.bulk)
+    fn variable_count(&self) -> usize {
+        self.bulk.variable_count() + CRACK_VARIABLES.len()
+    }
+
+    fn variable(&self, state: &Self::State, index: usize) -> f64 {
+        let n = self.bulk.variable_count();
+        if index < n {
+            return self.bulk.variable(&state.bulk, index);
+        }
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        match index - n {
+            0 => state.opening(),
+            1 => state.sliding(),
+            2 => state.effective_traction(),
+            3 => flag(state.crack.is_some()),
+            4 => flag(state.crack.as_ref().is_some_and(|c| c.separated)),
+            _ => f64::NAN,
+        }
+    }
+
+    fn dissipation_channels(&self) -> &'static [DissipationChannel] {
+        &[DissipationChannel::Plastic, DissipationChannel::Decohesion]
+    }
+
+    fn set_effective_length(&mut self, length: f64) {
+        self.parameters.effective_length = length;
+        self.bulk.set_effective_length(length);
     }
 
     fn failed(&self, state: &Self::State) -> bool {
@@ -664,16 +711,6 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             None => self.bulk.stored_energy(&state.bulk),
             Some(_) => self.bulk.elasticity().stored_energy(&state.stress),
         }
-    }
-
-    fn crack_observables(&self, state: &Self::State) -> Option<crate::material::CrackObservables> {
-        Some(crate::material::CrackObservables {
-            opening: state.opening(),
-            sliding: state.sliding(),
-            effective_traction: state.effective_traction(),
-            started: state.crack.is_some(),
-            separated: state.crack.as_ref().is_some_and(|c| c.separated),
-        })
     }
 
     fn effects(&self) -> Vec<&'static str> {

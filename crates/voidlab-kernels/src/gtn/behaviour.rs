@@ -37,7 +37,7 @@ use super::tangent;
 use super::yield_function::YieldTerms;
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{MaterialError, ParameterError};
-use crate::material::{Behaviour, Tangents, Update};
+use crate::material::{AsIncrement, Behaviour, DissipationChannel, Tangents, Update};
 use crate::tensor::{self, Mandel, Mandel4};
 
 /// Largest opening volumetric strain remembered by a failed point (keeps f < 1 in f64).
@@ -247,7 +247,20 @@ where
     }
 }
 
+/// The internal variables of the GTN behaviour, in the order of `Behaviour::variables`.
+pub const GTN_VARIABLES: [&str; 2] = ["porosity", "matrix_plastic_strain"];
+
 impl<H, C, N> Gtn<H, C, N> {
+    /// The void volume fraction f of a state.
+    pub fn porosity(&self, state: &GtnState) -> f64 {
+        state.porosity
+    }
+
+    /// The matrix equivalent plastic strain ε_M of a state.
+    pub fn matrix_plastic_strain(&self, state: &GtnState) -> f64 {
+        state.matrix_plastic_strain
+    }
+
     /// The parameters.
     pub fn parameters(&self) -> &GtnParameters {
         &self.params
@@ -285,6 +298,7 @@ where
             },
             plastic_dissipation: (0.5 * state.stress.dot(de) + released).max(0.0),
             decohesion_dissipation: 0.0,
+            creep_dissipation: 0.0,
         }
     }
 
@@ -319,6 +333,7 @@ where
             },
             plastic_dissipation: stress.dot(&dep),
             decohesion_dissipation: 0.0,
+            creep_dissipation: 0.0,
         }
     }
 }
@@ -357,9 +372,10 @@ where
     fn update(
         &self,
         state: &GtnState,
-        de: &Mandel,
+        increment: &impl AsIncrement,
         mut tangents: Tangents<'_>,
     ) -> Result<Update<GtnState>, MaterialError> {
+        let de = &increment.as_increment().strain;
         if !tensor::is_finite(de) {
             return Err(MaterialError::NonFinite("strain increment"));
         }
@@ -465,6 +481,7 @@ where
             },
             plastic_dissipation: pl.sm * pl.dev + pl.q * pl.deq,
             decohesion_dissipation: 0.0,
+            creep_dissipation: 0.0,
         })
     }
 
@@ -472,12 +489,25 @@ where
         state.stress
     }
 
-    fn porosity(&self, state: &GtnState) -> f64 {
-        state.porosity
+    /// `porosity` (f) and `matrix_plastic_strain` (ε_M).
+    fn variables(&self) -> Vec<String> {
+        GTN_VARIABLES.iter().map(|s| s.to_string()).collect()
     }
 
-    fn matrix_plastic_strain(&self, state: &GtnState) -> f64 {
-        state.matrix_plastic_strain
+    fn variable_count(&self) -> usize {
+        GTN_VARIABLES.len()
+    }
+
+    fn variable(&self, state: &GtnState, index: usize) -> f64 {
+        match index {
+            0 => state.porosity,
+            1 => state.matrix_plastic_strain,
+            _ => f64::NAN,
+        }
+    }
+
+    fn dissipation_channels(&self) -> &'static [DissipationChannel] {
+        &[DissipationChannel::Plastic]
     }
 
     fn failed(&self, state: &GtnState) -> bool {

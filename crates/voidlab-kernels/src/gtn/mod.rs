@@ -47,42 +47,79 @@ use crate::material::BehaviourVisitor;
 /// nucleation when their tables are present).
 ///
 /// ```text
-/// (H ≠ 0, coalescence, nucleation) ∈ {0,1}³  →  Gtn<H, C, N>
+/// hardening: H ≠ 0 ? LinearHardening : NoHardening
+///   → coalescence: table ? TvergaardNeedleman : NoCoalescence
+///     → nucleation: table ? ChuNeedleman : NoNucleation   → Gtn<H, C, N>
+/// ```
+/// The choice is a chain with one step per effect, so an effect adds one step with one arm
+/// per law, not a doubling of the instantiations written out.
+///
+/// # Examples
+/// ```
+/// use voidlab_kernels::elasticity::IsotropicElasticity;
+/// use voidlab_kernels::gtn::{dispatch, GtnParameters};
+/// use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
+///
+/// struct Effects;
+/// impl BehaviourVisitor for Effects {
+///     type Output = Vec<&'static str>;
+///     fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Self::Output {
+///         b.effects()
+///     }
+/// }
+/// let mut p = GtnParameters::gurson(IsotropicElasticity::new(207e9, 0.3).unwrap(), 207e6, 0.01);
+/// assert!(dispatch(p, Effects).unwrap().is_empty());
+/// p.hardening_modulus = 1e9;
+/// assert_eq!(dispatch(p, Effects).unwrap(), vec!["hardening"]);
 /// ```
 pub fn dispatch<V: BehaviourVisitor>(
     params: GtnParameters,
     visitor: V,
 ) -> Result<V::Output, ParameterError> {
     params.validate()?;
-    let hard = params.hardening_modulus != 0.0;
-    let coal = params.coalescence.is_some();
-    let nucl = params.nucleation.is_some();
-    Ok(match (hard, coal, nucl) {
-        (false, false, false) => visitor.visit(
-            Gtn::<NoHardening, NoCoalescence, NoNucleation>::new(params)?,
-        ),
-        (false, false, true) => visitor.visit(
-            Gtn::<NoHardening, NoCoalescence, ChuNeedleman>::new(params)?,
-        ),
-        (false, true, false) => visitor.visit(
-            Gtn::<NoHardening, TvergaardNeedleman, NoNucleation>::new(params)?,
-        ),
-        (false, true, true) => visitor.visit(
-            Gtn::<NoHardening, TvergaardNeedleman, ChuNeedleman>::new(params)?,
-        ),
-        (true, false, false) => visitor.visit(
-            Gtn::<LinearHardening, NoCoalescence, NoNucleation>::new(params)?,
-        ),
-        (true, false, true) => visitor.visit(
-            Gtn::<LinearHardening, NoCoalescence, ChuNeedleman>::new(params)?,
-        ),
-        (true, true, false) => {
-            visitor.visit(Gtn::<LinearHardening, TvergaardNeedleman, NoNucleation>::new(params)?)
-        }
-        (true, true, true) => {
-            visitor.visit(Gtn::<LinearHardening, TvergaardNeedleman, ChuNeedleman>::new(params)?)
-        }
-    })
+    if params.hardening_modulus != 0.0 {
+        with_hardening::<LinearHardening, V>(params, visitor)
+    } else {
+        with_hardening::<NoHardening, V>(params, visitor)
+    }
+}
+
+/// The coalescence step of [`dispatch`].
+fn with_hardening<H, V>(params: GtnParameters, visitor: V) -> Result<V::Output, ParameterError>
+where
+    H: HardeningLaw + FromParameters + 'static,
+    V: BehaviourVisitor,
+{
+    if params.coalescence.is_some() {
+        with_coalescence::<H, TvergaardNeedleman, V>(params, visitor)
+    } else {
+        with_coalescence::<H, NoCoalescence, V>(params, visitor)
+    }
+}
+
+/// The nucleation step of [`dispatch`].
+fn with_coalescence<H, C, V>(params: GtnParameters, visitor: V) -> Result<V::Output, ParameterError>
+where
+    H: HardeningLaw + FromParameters + 'static,
+    C: CoalescenceLaw + FromParameters + 'static,
+    V: BehaviourVisitor,
+{
+    if params.nucleation.is_some() {
+        build::<H, C, ChuNeedleman, V>(params, visitor)
+    } else {
+        build::<H, C, NoNucleation, V>(params, visitor)
+    }
+}
+
+/// The last step of [`dispatch`]: the behaviour itself.
+fn build<H, C, N, V>(params: GtnParameters, visitor: V) -> Result<V::Output, ParameterError>
+where
+    H: HardeningLaw + FromParameters + 'static,
+    C: CoalescenceLaw + FromParameters + 'static,
+    N: NucleationLaw + FromParameters + 'static,
+    V: BehaviourVisitor,
+{
+    Ok(visitor.visit(Gtn::<H, C, N>::new(params)?))
 }
 
 /// The yield function Φ at a state (theory A.2), dimensionless as written there.

@@ -90,7 +90,7 @@ fn pull(b: &Decohering<Bulk, BifurcationOnset>, end: f64, steps: usize) -> Run {
             if let Some(c) = &state.crack {
                 run.onset_step = Some(k);
                 run.onset_strength = c.law.normal_strength;
-                run.onset_porosity = b.porosity(&state);
+                run.onset_porosity = state.bulk.porosity;
                 run.onset_normal = c.normal;
             }
         }

@@ -214,7 +214,7 @@ fn von_mises_limit_works() {
                     .iter()
                     .map(|de| {
                         s = b.update(&s, de, Tangents::NONE).unwrap().state;
-                        (b.stress(&s), b.matrix_plastic_strain(&s), b.porosity(&s))
+                        (b.stress(&s), b.variable(&s, 1), b.variable(&s, 0))
                     })
                     .collect::<Vec<_>>()
             }

@@ -74,8 +74,8 @@ impl BehaviourVisitor for Run {
             // the generic visitor only sees B::State; round-trip through Debug-free accessors
             out.push(GtnState {
                 stress: b.stress(&s),
-                matrix_plastic_strain: b.matrix_plastic_strain(&s),
-                porosity: b.porosity(&s),
+                matrix_plastic_strain: b.variable(&s, 1),
+                porosity: b.variable(&s, 0),
                 failed: b.failed(&s),
             });
         }
@@ -185,8 +185,8 @@ fn coalescence_to_failure_and_beyond_works() {
                 out.push((
                     GtnState {
                         stress: b.stress(&s),
-                        matrix_plastic_strain: b.matrix_plastic_strain(&s),
-                        porosity: b.porosity(&s),
+                        matrix_plastic_strain: b.variable(&s, 1),
+                        porosity: b.variable(&s, 0),
                         failed: b.failed(&s),
                     },
                     u.plastic_dissipation,

@@ -127,8 +127,8 @@ impl BehaviourVisitor for Check {
         let mut s = b.initial_state();
         let as_gtn = |b: &B, s: &B::State| GtnState {
             stress: b.stress(s),
-            matrix_plastic_strain: b.matrix_plastic_strain(s),
-            porosity: b.porosity(s),
+            matrix_plastic_strain: b.variable(s, 1),
+            porosity: b.variable(s, 0),
             failed: b.failed(s),
         };
         for de in self.preload.iter().chain(std::iter::once(&self.step)) {

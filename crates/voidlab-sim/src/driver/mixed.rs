@@ -13,7 +13,7 @@ use nalgebra::Matrix6;
 
 use super::path::Target;
 use voidlab_kernels::error::MaterialError;
-use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore, Update};
+use voidlab_kernels::material::{Behaviour, Increment, TangentRequest, TangentStore, Update};
 use voidlab_kernels::tensor::Mandel;
 
 /// Equilibrium solver settings.
@@ -104,19 +104,32 @@ fn jacobian(targets: &[Target; 6], tangent: &Matrix6<f64>) -> Matrix6<f64> {
     })
 }
 
-/// Solves one step from (`state`, `strain_n`) to the end-of-step `targets`.
+/// Where a step starts: the behaviour state, the total strain and the time.
+#[derive(Debug, Clone, Copy)]
+pub struct StepStart<'a, S> {
+    /// Behaviour state at the start of the step.
+    pub state: &'a S,
+    /// Total strain at the start of the step.
+    pub strain: &'a Mandel,
+    /// Time at the start of the step.
+    pub time: f64,
+}
+
+/// Solves one step of duration `dt` from `start` to the end-of-step `targets`.
 ///
 /// `guess` is the initial total strain at the end of the step; its strain-controlled slots
-/// are overwritten by the targets. `extra` asks for tangents beyond the consistent one.
+/// are overwritten by the targets. The behaviour receives each trial increment with the
+/// step's times. `extra` asks for tangents beyond the consistent one.
 pub fn solve_step<B: Behaviour>(
     behaviour: &B,
-    state: &B::State,
-    strain_n: &Mandel,
+    start: &StepStart<'_, B::State>,
     guess: &Mandel,
     targets: &[Target; 6],
+    dt: f64,
     settings: &SolverSettings,
     extra: TangentRequest,
 ) -> Result<StepSolution<B::State>, StepFailure> {
+    let (state, strain_n, time) = (start.state, start.strain, start.time);
     let mut strain = *guess;
     let mut any_unknown = false;
     for (i, t) in targets.iter().enumerate() {
@@ -131,7 +144,11 @@ pub fn solve_step<B: Behaviour>(
     };
     let update_with = |eps: &Mandel, request: TangentRequest, store: &mut TangentStore| {
         behaviour
-            .update(state, &(eps - strain_n), store.slots(request))
+            .update(
+                state,
+                &Increment::new(eps - strain_n, time, dt),
+                store.slots(request),
+            )
             .map_err(StepFailure::Material)
     };
     // Newton trials skip the consistent tangent unless the caller wants it at the end: most
@@ -234,10 +251,14 @@ mod tests {
         ];
         let s = solve_step(
             &b,
-            &b.initial_state(),
-            &Mandel::zeros(),
+            &StepStart {
+                state: &b.initial_state(),
+                strain: &Mandel::zeros(),
+                time: 0.0,
+            },
             &Mandel::zeros(),
             &targets,
+            1.0,
             &SolverSettings::default(),
             TangentRequest::NONE,
         )
@@ -260,10 +281,14 @@ mod tests {
         ];
         let s = solve_step(
             &b,
-            &b.initial_state(),
-            &Mandel::zeros(),
+            &StepStart {
+                state: &b.initial_state(),
+                strain: &Mandel::zeros(),
+                time: 0.0,
+            },
             &Mandel::zeros(),
             &targets,
+            1.0,
             &SolverSettings::default(),
             TangentRequest::NONE,
         )
@@ -288,10 +313,14 @@ mod tests {
         ];
         let e = solve_step(
             &b,
-            &b.initial_state(),
-            &Mandel::zeros(),
+            &StepStart {
+                state: &b.initial_state(),
+                strain: &Mandel::zeros(),
+                time: 0.0,
+            },
             &Mandel::zeros(),
             &targets,
+            1.0,
             &SolverSettings::default(),
             TangentRequest::NONE,
         );

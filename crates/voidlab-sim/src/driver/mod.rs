@@ -8,7 +8,7 @@ pub mod probe;
 pub mod run;
 
 pub use ledger::EnergyLedger;
-pub use mixed::{solve_step, SolverSettings, StepFailure};
+pub use mixed::{solve_step, SolverSettings, StepFailure, StepStart};
 pub use path::{Control, LoadingPath, Target};
 pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, StepProbe};
 pub use run::{

@@ -7,12 +7,12 @@
 //! re-solving the step from its start state each time.
 
 use super::ledger::EnergyLedger;
-use super::mixed::{solve_step, SolverSettings, StepFailure};
+use super::mixed::{solve_step, SolverSettings, StepFailure, StepStart};
 use super::path::LoadingPath;
 use super::probe::StepProbe;
 use std::ops::ControlFlow;
 use voidlab_kernels::error::MaterialError;
-use voidlab_kernels::material::{Behaviour, CrackObservables};
+use voidlab_kernels::material::Behaviour;
 use voidlab_kernels::tensor::Mandel;
 
 /// The relative width in step time to which an onset is located.
@@ -31,19 +31,12 @@ pub struct PointRecord<S, P> {
     pub strain: Mandel,
     /// Stress (Mandel).
     pub stress: Mandel,
-    /// The behaviour state, kept only where a probe may need to re-solve from it (onset
-    /// tracking) and for the onset record itself.
-    pub state: Option<S>,
-    /// Porosity f.
-    pub porosity: f64,
-    /// Matrix equivalent plastic strain ε_M.
-    pub matrix_plastic_strain: f64,
+    /// The behaviour state (its variables: porosity, crack opening, STATEV, …).
+    pub state: S,
     /// Energies up to this time.
     pub ledger: EnergyLedger,
     /// The probe's sample (e.g. the localization result).
     pub sample: P,
-    /// Crack observables of a decohesion behaviour.
-    pub crack: Option<CrackObservables>,
     /// The point carries no stress any more (failed bulk or fully separated crack).
     pub failed: bool,
     /// The behaviour's reason if the point failed as a material (the run ends here).
@@ -191,12 +184,17 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
         let rate = cur.rate + cur.rate_slope * (0.5 * (cur.last_dt + dt));
         let guess = cur.strain + rate * dt;
         let targets = self.path.targets(t_end);
+        let start = StepStart {
+            state: &cur.state,
+            strain: &cur.strain,
+            time: cur.time,
+        };
         match solve_step(
             self.behaviour,
-            &cur.state,
-            &cur.strain,
+            &start,
             &guess,
             &targets,
+            dt,
             self.settings,
             P::REQUEST,
         ) {
@@ -209,8 +207,7 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                     &stress,
                     &de,
                     self.behaviour.stored_energy(&sol.update.state),
-                    sol.update.plastic_dissipation,
-                    sol.update.decohesion_dissipation,
+                    &sol.update,
                 );
                 stats.1 += sol.iterations;
                 let sample = self
@@ -257,15 +254,12 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
             time: cur.time,
             strain: cur.strain,
             stress: b.stress(&cur.state),
-            porosity: b.porosity(&cur.state),
-            matrix_plastic_strain: b.matrix_plastic_strain(&cur.state),
             ledger: cur.ledger,
             sample,
-            crack: b.crack_observables(&cur.state),
             failed: b.failed(&cur.state),
             failure: b.failure(&cur.state),
             onset_in_step: false,
-            state: P::TRACKS_ONSET.then(|| cur.state.clone()),
+            state: cur.state.clone(),
         }
     }
 }
@@ -357,10 +351,7 @@ pub fn run_path_observed<B: Behaviour, P: StepProbe<B>>(
                     let start = Cursor {
                         time: last.time,
                         strain: last.strain,
-                        state: last
-                            .state
-                            .clone()
-                            .expect("records keep their state when the probe tracks an onset"),
+                        state: last.state.clone(),
                         ledger: last.ledger,
                         rate: rate_n,
                         rate_slope: Mandel::zeros(),

@@ -45,7 +45,8 @@ use super::particles::Particles;
 use super::scene::Scene;
 use super::shape::{ShapeFunction, Stencil};
 use super::MpmError;
-use voidlab_kernels::material::{Behaviour, Tangents};
+use voidlab_kernels::material::substep::{update_with_substeps, Substepping, MAX_POROSITY_GROWTH};
+use voidlab_kernels::material::{Behaviour, Increment, Tangents};
 use voidlab_kernels::tensor::Mandel;
 
 /// Largest grid accepted (nodes); a larger one means an end time far beyond the impact.
@@ -75,6 +76,9 @@ pub struct Simulation<'a, B: Behaviour> {
     pub max_cell_fraction: f64,
     /// Constitutive updates that needed substepping (see [`update_with_substeps`]).
     pub substepped_updates: usize,
+    /// When a particle's increment is split (the porosity-growth bound
+    /// [`MAX_POROSITY_GROWTH`], kernel non-convergence, negative dissipation).
+    substepping: Substepping,
     /// Nodes joined by the contact in the last step.
     joined: Vec<bool>,
     /// Half the internal work of the last step (see [`EnergyLedger::half_step_work`]).
@@ -177,6 +181,7 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             steps: 0,
             max_cell_fraction: 0.0,
             substepped_updates: 0,
+            substepping: Substepping::bounded_growth(behaviour, MAX_POROSITY_GROWTH),
             joined: vec![false; grid.nodes],
             half_step_work: 0.0,
             initial_kinetic,
@@ -430,8 +435,14 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
             let d_stretch = stretch * grad_v * dt;
             let mut de = Mandel::zeros();
             de[0] = d_stretch;
-            let (up, pieces) = update_with_substeps(self.behaviour, &self.particles.state[p], &de)
-                .map_err(|e| self.material_error(p, e))?;
+            let (up, pieces) = update_with_substeps(
+                self.behaviour,
+                &self.particles.state[p],
+                &Increment::new(de, self.time, dt),
+                &self.substepping,
+                Tangents::NONE,
+            )
+            .map_err(|e| self.material_error(p, e))?;
             if pieces > 1 {
                 self.substepped_updates += 1;
             }
@@ -471,149 +482,6 @@ impl<'a, B: Behaviour> Simulation<'a, B> {
     }
 }
 
-/// Deepest halving of a strain increment in [`update_with_substeps`] (a piece is at least
-/// 2⁻¹⁰ of the increment).
-pub const MAX_SUBSTEP_DEPTH: u32 = 10;
-
-/// Largest growth factor of the porosity f_{k+1}/f_k accepted in one piece of an increment.
-///
-/// ```text
-/// tiny f, one implicit piece:  f_{k+1} = f_k/(1 − c),   continuum:  f_{k+1} = f_k e^c,
-/// c = (3/2) q1 q2 sinh(x) σ_y Δε_q/q,   f_{k+1}/f_k ≤ 1.1  ⇔  c ≤ 0.091  (ln-growth error ≤ 5 %)
-/// ```
-/// Why: behind the compaction wave the voids are nearly closed (f ~ 1e-35) and regrow in the
-/// tensile pulse at a rate ∝ sinh x, i.e. e-fold within a few 10⁻⁴ of strain. One explicit
-/// step then has c ≫ 1, where the implicit growth has no root near f_k and the return map's
-/// only root is far away on the relaxed branch (docs/notes/gtn.md, "Tiny porosity in tension").
-/// The bound keeps every piece on the branch that starts at f_k. Unlike a kernel error it is
-/// an accuracy control: at [`MAX_SUBSTEP_DEPTH`] the piece is accepted as it is.
-pub const MAX_POROSITY_GROWTH: f64 = 1.1;
-
-/// Integrates `Δε` with the behaviour in pieces of 2^−d of it, refining d when the kernel's
-/// local Newton solve does not converge or has no solution, when an update violates the
-/// second law (`σ:Δε_p < −1e-9 σ_scale |Δε|`, a wrong root of the return map), or when the
-/// porosity grows by more than [`MAX_POROSITY_GROWTH`] in a piece; returns the update and the
-/// pieces used.
-///
-/// ```text
-/// Δε = Σ_k Δε/2^{d_k}   (d_k = 0 … 10),   dissipation summed over the pieces
-/// growth refused at f_{k+1}/f_k = r:  c = 1 − 1/r,  d += ⌈log2(c/(1 − 1/1.1))⌉
-/// piece accepted with 2c ≤ 1 − 1/1.1 (or no growth):  d −= 1 where the pieces realign
-/// ```
-/// Why: behind the impact shock the strain increment of one explicit step can be several
-/// 10⁻³ on a point whose voids have just closed (f ~ 1e-7), where a return map may stall;
-/// cutting the increment is the standard remedy (MFront's substepping) and does not change
-/// the converged answer. The regrowth of nearly closed voids needs hundreds of pieces, so the
-/// piece size is adapted as the increment is crossed (each refused size is tried once, not
-/// once per piece). Any other kernel error, or a failure at the finest piece, is returned.
-pub fn update_with_substeps<B: Behaviour>(
-    behaviour: &B,
-    state: &B::State,
-    strain_increment: &Mandel,
-) -> Result<
-    (voidlab_kernels::material::Update<B::State>, usize),
-    voidlab_kernels::error::MaterialError,
-> {
-    // Second law: σ_{n+1}:Δε_p ≥ 0 up to round-off of the stress work of the increment.
-    let dissipation_tolerance = 1e-9 * behaviour.stress_scale() * strain_increment.norm();
-    // The common case: one piece, no clone of the state.
-    let mut depth = match piece(behaviour, state, strain_increment, 0, dissipation_tolerance)? {
-        Piece::Accepted(u, _) => return Ok((u, 1)),
-        Piece::Refused(_, halvings) => halvings,
-    };
-    // position in the increment, in units of its finest piece
-    let end = 1u64 << MAX_SUBSTEP_DEPTH;
-    let mut position = 0u64;
-    let mut total = voidlab_kernels::material::Update {
-        state: state.clone(),
-        plastic_dissipation: 0.0,
-        decohesion_dissipation: 0.0,
-    };
-    let mut pieces = 0;
-    while position < end {
-        let increment = strain_increment / f64::from(1u32 << depth);
-        match piece(
-            behaviour,
-            &total.state,
-            &increment,
-            depth,
-            dissipation_tolerance,
-        )? {
-            Piece::Accepted(u, coarsen) => {
-                total.state = u.state;
-                total.plastic_dissipation += u.plastic_dissipation;
-                total.decohesion_dissipation += u.decohesion_dissipation;
-                pieces += 1;
-                position += 1 << (MAX_SUBSTEP_DEPTH - depth);
-                if coarsen
-                    && depth > 1
-                    && position.is_multiple_of(1 << (MAX_SUBSTEP_DEPTH - depth + 1))
-                {
-                    depth -= 1;
-                }
-            }
-            Piece::Refused(error, _) if depth == MAX_SUBSTEP_DEPTH => return Err(error),
-            Piece::Refused(_, halvings) => depth = (depth + halvings).min(MAX_SUBSTEP_DEPTH),
-        }
-    }
-    Ok((total, pieces))
-}
-
-/// Outcome of one piece of [`update_with_substeps`].
-enum Piece<S> {
-    /// Accepted; `true` if a piece twice as large would likely have been accepted too.
-    Accepted(voidlab_kernels::material::Update<S>, bool),
-    /// Refused, with the reason and the halvings the next try needs.
-    Refused(voidlab_kernels::error::MaterialError, u32),
-}
-
-/// Integrates one piece at depth `depth` and decides whether it is accepted.
-fn piece<B: Behaviour>(
-    behaviour: &B,
-    state: &B::State,
-    increment: &Mandel,
-    depth: u32,
-    dissipation_tolerance: f64,
-) -> Result<Piece<B::State>, voidlab_kernels::error::MaterialError> {
-    use voidlab_kernels::error::MaterialError;
-    let bound = 1.0 - 1.0 / MAX_POROSITY_GROWTH;
-    match behaviour.update(state, increment, Tangents::NONE) {
-        Ok(u) if u.plastic_dissipation < -dissipation_tolerance => Ok(Piece::Refused(
-            MaterialError::NotConverged {
-                solver: "mpm acceptance of the update (negative plastic dissipation)",
-                iterations: 1 << depth,
-                residual: u.plastic_dissipation,
-            },
-            1,
-        )),
-        Ok(u) => {
-            let (f, grown) = (behaviour.porosity(state), behaviour.porosity(&u.state));
-            // growth from f = 0 is nucleation, which the bound does not limit
-            if f == 0.0 || grown <= f {
-                return Ok(Piece::Accepted(u, true));
-            }
-            // f_{k+1}/f_k = 1/(1 − c) on the branch from f_k: c/N per piece meets the bound
-            let c = 1.0 - f / grown;
-            if depth == MAX_SUBSTEP_DEPTH || c <= bound {
-                return Ok(Piece::Accepted(u, 2.0 * c <= bound));
-            }
-            let halvings = ((c / bound).log2().ceil() as u32).max(1);
-            Ok(Piece::Refused(
-                MaterialError::NotConverged {
-                    solver: "mpm porosity growth bound",
-                    iterations: 1 << depth,
-                    residual: grown / f,
-                },
-                halvings,
-            ))
-        }
-        Err(e @ (MaterialError::NotConverged { .. } | MaterialError::NoSolution { .. })) => {
-            Ok(Piece::Refused(e, 1))
-        }
-        Err(e) => Err(e),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -623,194 +491,6 @@ mod tests {
 
     fn scene() -> Scene {
         Scene::flyer_plate(0.005, 0.01, 100.0, 2e-6, 3, vec![5e-4], 0.5)
-    }
-
-    /// Elastic in σ11 only, refusing increments larger than `limit` (as a stalled Newton
-    /// solve would), optionally reporting a negative dissipation.
-    #[derive(Debug, Clone)]
-    struct Picky {
-        elastic: Elastic,
-        limit: f64,
-        dissipation: f64,
-    }
-
-    impl Behaviour for Picky {
-        type State = Mandel;
-        fn elasticity(&self) -> &IsotropicElasticity {
-            &self.elastic.elasticity
-        }
-        fn stress_scale(&self) -> f64 {
-            1e8
-        }
-        fn initial_state(&self) -> Mandel {
-            Mandel::zeros()
-        }
-        fn update(
-            &self,
-            state: &Mandel,
-            de: &Mandel,
-            tangents: Tangents<'_>,
-        ) -> Result<voidlab_kernels::material::Update<Mandel>, voidlab_kernels::error::MaterialError>
-        {
-            if de.norm() > self.limit {
-                return Err(voidlab_kernels::error::MaterialError::NotConverged {
-                    solver: "picky",
-                    iterations: 1,
-                    residual: 1.0,
-                });
-            }
-            let mut u = self.elastic.update(state, de, tangents)?;
-            u.plastic_dissipation = self.dissipation * de.norm();
-            Ok(u)
-        }
-        fn stress(&self, state: &Mandel) -> Mandel {
-            *state
-        }
-    }
-
-    #[test]
-    fn update_with_substeps_works() {
-        let elastic = Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap());
-        let b = Picky {
-            elastic,
-            limit: 1e-3,
-            dissipation: 1e6,
-        };
-        let mut de = Mandel::zeros();
-        de[0] = 3.5e-3;
-        let (u, pieces) = update_with_substeps(&b, &Mandel::zeros(), &de).unwrap();
-        assert_eq!(pieces, 4);
-        assert_relative_eq!(
-            u.state[0],
-            elastic.elasticity.p_wave() * 3.5e-3,
-            max_relative = 1e-12
-        );
-        assert_relative_eq!(u.plastic_dissipation, 1e6 * 3.5e-3, max_relative = 1e-12);
-        let (_, one) = update_with_substeps(&elastic, &Mandel::zeros(), &de).unwrap();
-        assert_eq!(one, 1);
-    }
-
-    #[test]
-    fn update_with_substeps_handles_errors() {
-        let elastic = Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap());
-        let mut de = Mandel::zeros();
-        de[0] = 1e-2;
-        // Still too large after 1024 pieces: the kernel's error is returned.
-        let b = Picky {
-            elastic,
-            limit: 1e-6,
-            dissipation: 0.0,
-        };
-        assert!(matches!(
-            update_with_substeps(&b, &Mandel::zeros(), &de),
-            Err(voidlab_kernels::error::MaterialError::NotConverged {
-                solver: "picky",
-                ..
-            })
-        ));
-        // A negative dissipation (second-law violation) is never accepted.
-        let b = Picky {
-            elastic,
-            limit: 1.0,
-            dissipation: -1e6,
-        };
-        let e = update_with_substeps(&b, &Mandel::zeros(), &de).unwrap_err();
-        assert!(
-            e.to_string().contains("negative plastic dissipation"),
-            "{e}"
-        );
-        // Non-convergence is the only error that triggers substepping.
-        de[0] = f64::NAN;
-        assert!(matches!(
-            update_with_substeps(&elastic, &Mandel::zeros(), &de),
-            Err(voidlab_kernels::error::MaterialError::NonFinite(_))
-        ));
-    }
-
-    /// Voids that grow as backward Euler does for tiny f: f_{n+1} = f_n/(1 − k|Δε|).
-    struct Voids {
-        elastic: Elastic,
-        rate: f64,
-    }
-
-    impl Behaviour for Voids {
-        type State = (Mandel, f64);
-        fn elasticity(&self) -> &IsotropicElasticity {
-            &self.elastic.elasticity
-        }
-        fn stress_scale(&self) -> f64 {
-            1e8
-        }
-        fn initial_state(&self) -> (Mandel, f64) {
-            (Mandel::zeros(), 0.0)
-        }
-        fn update(
-            &self,
-            state: &(Mandel, f64),
-            de: &Mandel,
-            tangents: Tangents<'_>,
-        ) -> Result<
-            voidlab_kernels::material::Update<(Mandel, f64)>,
-            voidlab_kernels::error::MaterialError,
-        > {
-            let c = self.rate * de.norm();
-            // past the fold a far root: the voids jump to 0.5
-            let f = if c < 1.0 { state.1 / (1.0 - c) } else { 0.5 };
-            let u = self.elastic.update(&state.0, de, tangents)?;
-            Ok(voidlab_kernels::material::Update {
-                state: (u.state, f),
-                plastic_dissipation: 0.0,
-                decohesion_dissipation: 0.0,
-            })
-        }
-        fn stress(&self, state: &(Mandel, f64)) -> Mandel {
-            state.0
-        }
-        fn porosity(&self, state: &(Mandel, f64)) -> f64 {
-            state.1
-        }
-    }
-
-    #[test]
-    fn porosity_growth_bound_works() {
-        // c = 3 in one increment: e^3 = 20.1 in the continuum, no root near f_n in one piece
-        let b = Voids {
-            elastic: Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap()),
-            rate: 300.0,
-        };
-        let mut de = Mandel::zeros();
-        de[0] = 1e-2;
-        let f0 = 1e-30;
-        let (u, pieces) = update_with_substeps(&b, &(Mandel::zeros(), f0), &de).unwrap();
-        // every piece grows f by at most 1.1: c/N ≤ 1 − 1/1.1
-        let c = 3.0;
-        assert!(
-            pieces as f64 >= c / (1.0 - 1.0 / MAX_POROSITY_GROWTH),
-            "{pieces}"
-        );
-        // and the product of the pieces is backward Euler's at that N, within 5 % of e^c
-        let n = pieces as f64;
-        assert_relative_eq!(u.state.1, f0 / (1.0 - c / n).powf(n), max_relative = 1e-12);
-        assert_relative_eq!(u.state.1 / f0, c.exp(), max_relative = 0.1);
-        // growth from f = 0 (nucleation) is not limited: one piece, even to the far root
-        let (u, one) = update_with_substeps(&b, &(Mandel::zeros(), 0.0), &de).unwrap();
-        assert_eq!((u.state.1, one), (0.5, 1));
-    }
-
-    #[test]
-    fn porosity_growth_bound_handles_errors() {
-        // growth faster than the deepest halving can bound is accepted, not an error: the
-        // bound is an accuracy control
-        let b = Voids {
-            elastic: Elastic::new(IsotropicElasticity::new(207e9, 0.3).unwrap()),
-            rate: 1e7,
-        };
-        let mut de = Mandel::zeros();
-        de[0] = 1e-2;
-        let (u, pieces) = update_with_substeps(&b, &(Mandel::zeros(), 1e-30), &de).unwrap();
-        // the first piece of the finest size reaches the far root; the others keep it
-        assert_eq!(u.state.1, 0.5);
-        assert!(pieces > 1 && pieces < 1 << MAX_SUBSTEP_DEPTH, "{pieces}");
     }
 
     #[test]

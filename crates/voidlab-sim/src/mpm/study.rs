@@ -13,7 +13,7 @@ use super::signal::{analyse, SpallSignal};
 use super::step::Simulation;
 use super::MpmError;
 use voidlab_kernels::error::MaterialError;
-use voidlab_kernels::material::Behaviour;
+use voidlab_kernels::material::{variable_index, Behaviour};
 
 /// Steps between two evaluations of the energy ledger (its maximum residual over time).
 const LEDGER_INTERVAL: usize = 8;
@@ -193,27 +193,30 @@ pub fn run_level<B: Behaviour>(
     })?;
     let p = &sim.particles;
     let b = sim.behaviour();
+    // the variables the profiles show, by name (absent ones are 0)
+    let column = |name: &str| -> Vec<f64> {
+        let index = variable_index(b, name);
+        p.state
+            .iter()
+            .map(|s| index.map_or(0.0, |i| b.variable(s, i)))
+            .collect()
+    };
+    let flags = |name: &str| column(name).into_iter().map(|v| v > 0.5).collect();
     let profile = Profile {
         body: p.body.clone(),
         position: p.position.clone(),
         stress: (0..p.len()).map(|i| sim.stress(i)).collect(),
-        porosity: p.state.iter().map(|s| b.porosity(s)).collect(),
-        matrix_plastic_strain: p.state.iter().map(|s| b.matrix_plastic_strain(s)).collect(),
+        porosity: column("porosity"),
+        matrix_plastic_strain: column("matrix_plastic_strain"),
         failed: p.state.iter().map(|s| b.failed(s)).collect(),
         decohesion_dissipation: p.decohesion_dissipation.clone(),
         plastic_dissipation: p.plastic_dissipation.clone(),
-        crack_started: p
-            .state
-            .iter()
-            .map(|s| b.crack_observables(s).is_some_and(|c| c.started))
-            .collect(),
-        crack_separated: p
-            .state
-            .iter()
-            .map(|s| b.crack_observables(s).is_some_and(|c| c.separated))
-            .collect(),
+        crack_started: flags("crack_started"),
+        crack_separated: flags("crack_separated"),
     };
-    let localized = localized_plastic_dissipation(&profile, b.porosity(&b.initial_state()));
+    let initial_porosity =
+        variable_index(b, "porosity").map_or(0.0, |i| b.variable(&b.initial_state(), i));
+    let localized = localized_plastic_dissipation(&profile, initial_porosity);
     Ok(LevelResult {
         impact_velocity,
         cell_size,

@@ -17,6 +17,7 @@ use voidlab_kernels::elastic::Elastic;
 use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::error::ParameterError;
 use voidlab_kernels::gtn::{self, Coalescence, GtnParameters, Nucleation, PorosityUpdate};
+use voidlab_kernels::material::substep::Substepped;
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
 
 /// The bulk model of a case.
@@ -58,6 +59,9 @@ pub struct MaterialSpec {
     pub bulk: BulkModel,
     /// Decohesion, if the case asks for it.
     pub decohesion: Option<DecohesionSpec>,
+    /// Substepping of every update with this porosity-growth bound (point runs with
+    /// `[solver] max_porosity_growth`; the MPM substeps by itself).
+    pub substepping: Option<f64>,
 }
 
 impl MaterialSpec {
@@ -244,7 +248,11 @@ pub fn material_spec(
             })
         }
     };
-    Ok(MaterialSpec { bulk, decohesion })
+    Ok(MaterialSpec {
+        bulk,
+        decohesion,
+        substepping: None,
+    })
 }
 
 /// Passes a bulk behaviour through unchanged (no decohesion), with the same output type as
@@ -258,7 +266,24 @@ impl<V: BehaviourVisitor> BehaviourVisitor for Plain<V> {
     }
 }
 
-/// Calls `w` with the concrete bulk behaviour.
+/// The substepping step of [`dispatch`]: wraps the behaviour in [`Substepped`] when the
+/// spec asks for it.
+struct WithSubstepping<V> {
+    max_porosity_growth: Option<f64>,
+    inner: V,
+}
+
+impl<V: BehaviourVisitor> BehaviourVisitor for WithSubstepping<V> {
+    type Output = V::Output;
+    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Self::Output {
+        match self.max_porosity_growth {
+            Some(g) => self.inner.visit(Substepped::new(b, g)),
+            None => self.inner.visit(b),
+        }
+    }
+}
+
+/// Calls `w` with the concrete bulk behaviour (the first step of [`dispatch`]).
 fn dispatch_bulk<T, W>(bulk: &BulkModel, w: W) -> Result<T, ParameterError>
 where
     W: BehaviourVisitor<Output = Result<T, ParameterError>>,
@@ -269,12 +294,23 @@ where
     }
 }
 
-/// Calls `visitor` with the concrete behaviour of `spec`: the bulk, wrapped in
-/// `Decohering` with the case's onset criterion when it asks for decohesion.
+/// Calls `visitor` with the concrete behaviour of `spec`, chosen in a chain with one step
+/// per effect:
+///
+/// ```text
+/// bulk (elastic | GTN, itself a chain over hardening, coalescence, nucleation)
+///   → decohesion (none | prescribed onset | bifurcation onset)
+///     → substepping (none | porosity-growth bound)  → visitor
+/// ```
+/// An effect adds one step with one arm per option, not a doubling of the cases written out.
 pub fn dispatch<V: BehaviourVisitor>(
     spec: &MaterialSpec,
     visitor: V,
 ) -> Result<V::Output, ParameterError> {
+    let visitor = WithSubstepping {
+        max_porosity_growth: spec.substepping,
+        inner: visitor,
+    };
     let Some(d) = spec.decohesion else {
         return dispatch_bulk(&spec.bulk, Plain(visitor));
     };

@@ -301,7 +301,7 @@ mod tests {
         }
         let c = compare(&a, &b, 1e-12).unwrap();
         assert!(c.identical(), "{}", format(&c, 1e-12));
-        assert_eq!((c.files, c.numbers), (2, 5));
+        assert_eq!((c.files, c.numbers), (2, 4));
         let c = compare(&a, &b, 1e-15).unwrap();
         assert_eq!(c.differences.len(), 1);
         assert!(format(&c, 1e-15).contains("row 1, column 1"));

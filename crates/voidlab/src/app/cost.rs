@@ -198,11 +198,10 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
         scene.cell_sizes = (0..5).map(|k| h / 2f64.powi(k)).collect();
     }
     let result = mpm::simulate(m, &scene, None)?;
-    let rows = mpm::level_rows(&result, &m.spec);
+    let levels = mpm::level_summaries(m, &result);
     // Only a two-sided check against a true reference measures an error; bounds do not.
     let level_check = m.checks.iter().find(|c| {
-        c.compare == crate::case::Compare::Equal
-            && rows.first().is_some_and(|r| r.contains_key(&c.quantity))
+        c.compare == crate::case::Compare::Equal && c.kind == crate::case::QuantityKind::LevelField
     });
     let (errors, reference): (Vec<f64>, String) = match level_check {
         Some(c) => {
@@ -210,15 +209,13 @@ pub fn mpm_study(m: &mpm::PreparedMpm) -> Result<CostStudy, AppError> {
                 level: None,
                 ..c.clone()
             };
-            let errs = rows
+            let pm = mpm::PreparedMpm {
+                checks: vec![one],
+                ..m.clone()
+            };
+            let errs = levels
                 .iter()
-                .map(|r| {
-                    let pm = mpm::PreparedMpm {
-                        checks: vec![one.clone()],
-                        ..m.clone()
-                    };
-                    mpm::evaluate_checks(&pm, std::slice::from_ref(r), &Row::new())[0].error
-                })
+                .map(|l| mpm::evaluate_checks(&pm, std::slice::from_ref(l), &Row::new())[0].error)
                 .collect();
             (errs, format!("check \"{}\"", c.name))
         }

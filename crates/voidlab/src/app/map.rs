@@ -80,7 +80,7 @@ pub fn quantities(spec: &MaterialSpec) -> Quantities {
     };
     q.add(
         QuantityKind::Column,
-        &point_kind::history_columns(true, false),
+        &point_kind::history_columns(true, false, false, &[]),
     );
     q.add(QuantityKind::Column, &point_kind::ONSET_MEASURES);
     q.add(
@@ -103,8 +103,12 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
     let spec = build::material_spec(file, &case.material, None, tangent, true)?;
     let (triaxiality, lode) = case.map.axes(file)?;
     let mut settings = case.solver.settings(file)?;
+    let spec = MaterialSpec {
+        substepping: case.solver.max_porosity_growth,
+        ..spec
+    };
     settings.stop_at_onset = true;
-    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    let mut checks = build_checks(file, text, &case.check, &formulas::known)?;
     for (i, (cfg, c)) in case.check.iter().zip(&checks).enumerate() {
         if matches!(c.reference, case::Reference::Table { .. }) {
             return Err(cfg.error(
@@ -120,7 +124,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
         file,
         text,
         &case.check,
-        &checks,
+        &mut checks,
         &quantities(&spec),
         &|f, q| formulas::supports(&spec, f, q),
     )?;
@@ -171,6 +175,7 @@ impl RunMap<'_> {
             .flat_map(|&l| m.triaxiality.iter().map(move |&t| (t, l)))
             .collect();
         let virgin = LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
+        let layout = point_kind::HistoryLayout::new(b, true);
         grid.par_iter()
             .map(|&(t, l)| {
                 if self.deadline.is_some_and(|d| Instant::now() >= d) {
@@ -203,7 +208,7 @@ impl RunMap<'_> {
                 let onset = if error.is_some() {
                     None
                 } else {
-                    onset_of(&run, false).0
+                    onset_of(b, &layout, &run).0
                 };
                 let onset = onset.map(|mut row| {
                     row.insert("onset_strain".into(), row["e11"]);

@@ -5,6 +5,7 @@
 pub mod build;
 pub mod compare;
 pub mod cost;
+pub mod levels;
 pub mod map;
 pub mod mpm;
 pub mod point;

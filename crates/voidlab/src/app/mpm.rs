@@ -14,7 +14,6 @@
 //! ```
 //! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`.
 
-use std::any::Any;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,6 +23,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::build::{self, MaterialSpec};
+use super::levels::{study_scalars, LevelField, LevelSummary, Statistic};
 use super::progress::Progress;
 use super::{AppError, CaseOutcome, RunOptions, RunStatus, SummaryHead};
 use crate::case::check::{validate_checks, Quantities, QuantityKind};
@@ -124,7 +124,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
             ),
         )
     })?;
-    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    let mut checks = build_checks(file, text, &case.check, &formulas::known)?;
     let n = scene.cell_sizes.len() * scene.velocities().len();
     for (i, (cfg, c)) in case.check.iter().zip(&checks).enumerate() {
         if matches!(c.reference, case::Reference::Table { .. }) {
@@ -156,7 +156,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
         file,
         text,
         &case.check,
-        &checks,
+        &mut checks,
         &quantities(&spec),
         &|f, q| formulas::supports(&spec, f, q),
     )?;
@@ -170,44 +170,8 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
     })
 }
 
-/// The per-level fields of an MPM study (the `levels` entries of summary.json and the
-/// measures derived from them), which checks may read.
-pub const LEVEL_FIELDS: [&str; 24] = [
-    "cell_size",
-    "particles",
-    "steps",
-    "wall_seconds",
-    "final_free_surface_velocity",
-    "pullback_velocity",
-    "spall_strength",
-    "dissipated_plastic_per_area",
-    "dissipated_decohesion_per_area",
-    "energy_error",
-    "impact_velocity",
-    "effective_length",
-    "max_free_surface_velocity",
-    "dissipated_viscous_per_area",
-    "half_step_work_per_area",
-    "max_energy_error",
-    "interface_gap",
-    "substepped_updates",
-    "dissipated_plastic_localized_per_area",
-    "started_cracks",
-    "separated_cracks",
-    "dissipated_per_area",
-    "plateau_free_surface_velocity",
-    "arrival_time",
-];
-
-/// Level fields of an elastic impact only (model = "elastic", no decohesion), whose exact
-/// solution is known (theory E.1, E.3): `arrival_time_error` =
-/// |arrival_time − h_t/c_L|/(h_t/c_L), against formula `elastic_arrival_time`.
-pub const ELASTIC_LEVEL_FIELDS: [&str; 1] = ["arrival_time_error"];
-
-/// The prefixes of the study scalars, one of each per level field.
-pub const STUDY_PREFIXES: [&str; 3] = ["spread_", "finest_change_", "coarsest_over_finest_"];
-
-/// Whether the material is an elastic impact, for [`ELASTIC_LEVEL_FIELDS`].
+/// Whether the material is an elastic impact, whose exact solution is known (theory E.1,
+/// E.3): such a study has `arrival_time_error`.
 fn elastic_impact(spec: &MaterialSpec) -> bool {
     spec.gtn().is_none() && spec.decohesion.is_none()
 }
@@ -220,28 +184,22 @@ pub fn quantities(spec: &MaterialSpec) -> Quantities {
         allowed_at: Some(&["end"]),
         ..Default::default()
     };
-    let mut fields: Vec<&str> = LEVEL_FIELDS.to_vec();
-    if elastic_impact(spec) {
-        fields.extend(ELASTIC_LEVEL_FIELDS);
-    }
+    let fields: Vec<&str> = LevelField::ALL
+        .into_iter()
+        .filter(|f| f.applies(elastic_impact(spec)))
+        .map(LevelField::name)
+        .collect();
     q.add(QuantityKind::LevelField, &fields);
     let study: Vec<String> = fields
         .iter()
-        .flat_map(|f| STUDY_PREFIXES.iter().map(move |p| format!("{p}{f}")))
+        .flat_map(|f| {
+            Statistic::ALL
+                .iter()
+                .map(move |s| format!("{}{f}", s.prefix()))
+        })
         .collect();
     q.add(QuantityKind::StudyScalar, &study);
     q
-}
-
-/// Hands the concrete behaviour back as `Any`, so that the behaviour of each level (same type,
-/// other L_e) can be rebuilt through the same dispatch.
-struct ToAny;
-
-impl BehaviourVisitor for ToAny {
-    type Output = Box<dyn Any>;
-    fn visit<B: Behaviour + Clone + 'static>(self, b: B) -> Box<dyn Any> {
-        Box::new(b)
-    }
 }
 
 struct RunStudy<'a> {
@@ -252,14 +210,13 @@ struct RunStudy<'a> {
 
 impl BehaviourVisitor for RunStudy<'_> {
     type Output = Result<StudyResult, AppError>;
-    fn visit<B: Behaviour + Clone + 'static>(self, _first: B) -> Self::Output {
+    fn visit<B: Behaviour + Clone + 'static>(self, first: B) -> Self::Output {
         let (m, scene) = (self.m, self.scene);
+        // the levels differ only in the decohesion length L_e = h/n_p, a value on the behaviour
         let make = |h: f64| -> Result<B, MaterialError> {
-            let spec = level_spec(m, scene, h);
-            let any = build::dispatch(&spec, ToAny)?;
-            any.downcast::<B>()
-                .map(|b| *b)
-                .map_err(|_| MaterialError::NonFinite("behaviour type of an MPM level"))
+            let mut b = first.clone();
+            b.set_effective_length(scene.effective_length(h));
+            Ok(b)
         };
         let levels = scene.cell_sizes.len() * scene.velocities().len();
         let progress = Progress::new(1000 * levels as u64, "MPM levels");
@@ -316,100 +273,33 @@ pub fn formula_row(scene: &Scene, density: f64, row: &Row) -> Row {
     r
 }
 
-/// One row of numbers per level: the `levels` entries of summary.json, `dissipated_per_area`
-/// (plastic + decohesion), the elastic-pulse measures `plateau_free_surface_velocity` and
-/// `arrival_time` and, for an elastic impact, `arrival_time_error` against the exact h_t/c_L.
-pub fn level_rows(result: &StudyResult, spec: &MaterialSpec) -> Vec<Row> {
-    let Value::Array(levels) = crate::mpm_output::levels_json(result) else {
-        return Vec::new();
-    };
-    levels
-        .iter()
-        .zip(&result.levels)
-        .map(|(v, l)| {
-            let mut row: Row = v
-                .as_object()
-                .map(|o| {
-                    o.iter()
-                        .filter_map(|(k, x)| x.as_f64().map(|x| (k.clone(), x)))
-                        .collect()
-                })
-                .unwrap_or_default();
-            if let (Some(p), Some(d)) = (
-                row.get("dissipated_plastic_per_area"),
-                row.get("dissipated_decohesion_per_area"),
-            ) {
-                row.insert("dissipated_per_area".into(), p + d);
-            }
-            // The elastic pulse: plateau = median u_fs over the middle half of the pulse
-            // duration 2 h_f/c_L after the arrival; arrival = the first recorded time at which
-            // u_fs reaches half the plateau (no interpolation between records).
-            let tau = 2.0 * result.scene.flyer_thickness / result.wave_speed;
-            let t_wave = result.scene.target_thickness / result.wave_speed;
-            let mut mid: Vec<f64> = l
-                .free_surface
-                .iter()
-                .filter(|p| p.0 >= t_wave + 0.25 * tau && p.0 <= t_wave + 0.75 * tau)
-                .map(|p| p.1)
-                .collect();
-            if !mid.is_empty() {
-                mid.sort_by(f64::total_cmp);
-                let plateau = mid[mid.len() / 2];
-                row.insert("plateau_free_surface_velocity".into(), plateau);
-                if let Some(&(t, _)) = l
-                    .free_surface
-                    .iter()
-                    .find(|p| p.1 >= 0.5 * plateau && plateau > 0.0)
-                {
-                    row.insert("arrival_time".into(), t);
-                }
-            }
-            if elastic_impact(spec) {
-                if let Some(t) = row.get("arrival_time").copied() {
-                    let exact = formulas::evaluate(
-                        spec,
-                        "elastic_arrival_time",
-                        "arrival_time",
-                        &formula_row(&result.scene, result.density, &row),
-                    );
-                    if let Ok(exact) = exact {
-                        row.insert("arrival_time_error".into(), (t - exact).abs() / exact);
-                    }
-                }
-            }
-            row
+/// The typed summary of every level that ran.
+pub fn level_summaries(m: &PreparedMpm, result: &StudyResult) -> Vec<LevelSummary> {
+    let exact_arrival = elastic_impact(&m.spec)
+        .then(|| {
+            formulas::evaluate(
+                &m.spec,
+                "elastic_arrival_time",
+                "arrival_time",
+                &formula_row(&result.scene, result.density, &Row::new()),
+            )
+            .ok()
         })
+        .flatten();
+    result
+        .levels
+        .iter()
+        .map(|l| LevelSummary::of(result, l, exact_arrival))
         .collect()
 }
 
-/// Study scalars across levels: `spread_<field>`, `finest_change_<field>` and
-/// `coarsest_over_finest_<field>`, for every field that every level has.
-pub fn study_scalars(rows: &[Row]) -> Row {
-    let mut s = Row::new();
-    let Some(first) = rows.first() else { return s };
-    for k in first.keys() {
-        let v: Vec<f64> = rows.iter().filter_map(|r| r.get(k).copied()).collect();
-        if v.len() != rows.len() || v.is_empty() {
-            continue;
-        }
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(*x), b.max(*x))
-            });
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        s.insert(format!("spread_{k}"), (hi - lo) / mean.abs());
-        if v.len() >= 2 {
-            let (f, g) = (v[v.len() - 1], v[v.len() - 2]);
-            s.insert(format!("finest_change_{k}"), (f - g).abs() / f.abs());
-            s.insert(format!("coarsest_over_finest_{k}"), v[0] / f);
-        }
-    }
-    s
-}
-
 /// Evaluates the checks: per level (`level`), worst level (level field without `level`), or scalar.
-pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<CheckOutcome> {
+pub fn evaluate_checks(
+    m: &PreparedMpm,
+    levels: &[LevelSummary],
+    scalars: &Row,
+) -> Vec<CheckOutcome> {
+    let rows: Vec<Row> = levels.iter().map(LevelSummary::row).collect();
     let f = |name: &str, quantity: &str, row: &Row| {
         let row = formula_row(&m.scene, m.density, row);
         formulas::evaluate(&m.spec, name, quantity, &row)
@@ -434,7 +324,10 @@ pub fn evaluate_checks(m: &PreparedMpm, rows: &[Row], scalars: &Row) -> Vec<Chec
                 );
                 return o;
             }
-            if rows.first().is_some_and(|r| r.contains_key(&c.quantity)) {
+            if c.kind == QuantityKind::LevelField {
+                if rows.is_empty() {
+                    return CheckOutcome::failed(c, "no level finished");
+                }
                 let mut worst: Option<(usize, CheckOutcome)> = None;
                 for (i, r) in rows.iter().enumerate() {
                     let o = one(c, r);
@@ -476,10 +369,10 @@ pub fn execute(m: &PreparedMpm, out: &Path, options: &RunOptions) -> Result<Case
             last_converged_time: None,
         },
     };
-    let levels = crate::mpm_output::write_outputs(out, &result)?;
-    let rows = level_rows(&result, &m.spec);
-    let scalars = study_scalars(&rows);
-    let outcomes = status.gate(evaluate_checks(m, &rows, &scalars));
+    let summaries = level_summaries(m, &result);
+    let levels = crate::mpm_output::write_outputs(out, &result, &summaries)?;
+    let scalars = study_scalars(&summaries);
+    let outcomes = status.gate(evaluate_checks(m, &summaries, &scalars));
     let mut effects: Vec<String> = result.effects.iter().map(|s| s.to_string()).collect();
     effects.push("plots".into());
     let steps: usize = result.levels.iter().map(|l| l.steps).sum();
@@ -557,22 +450,16 @@ mod tests {
         // Every numeric key of summary.json's levels is a level field a check may read, and
         // every key of the rows and study scalars is a quantity of the case.
         let (m, r) = study();
-        let Value::Array(levels) = crate::mpm_output::levels_json(&r) else {
-            panic!("levels_json is not an array");
-        };
-        for level in &levels {
+        let summaries = level_summaries(&m, &r);
+        for level in summaries.iter().map(LevelSummary::to_json) {
             for (k, v) in level.as_object().unwrap() {
-                if v.is_number() {
-                    assert!(
-                        LEVEL_FIELDS.contains(&k.as_str()),
-                        "{k} is not in LEVEL_FIELDS"
-                    );
-                }
+                assert!(LevelField::named(k).is_some(), "{k} is not a level field");
+                assert!(v.is_number() || v.is_null(), "{k}");
             }
         }
         let q = quantities(&m.spec);
-        let rows = level_rows(&r, &m.spec);
-        for row in &rows {
+        for s in &summaries {
+            let row = s.row();
             for k in row.keys() {
                 assert_eq!(q.kind_of(k), Some(QuantityKind::LevelField), "{k}");
             }
@@ -580,14 +467,14 @@ mod tests {
             assert_eq!(row["started_cracks"], 0.0);
             assert_eq!(row["separated_cracks"], 0.0);
         }
-        let scalars = study_scalars(&rows);
+        let scalars = study_scalars(&summaries);
         for k in scalars.keys() {
             assert_eq!(q.kind_of(k), Some(QuantityKind::StudyScalar), "{k}");
         }
         let ratio = scalars["coarsest_over_finest_cell_size"];
         assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
         // The formulas read the scene: arrival h_t/c_L, gap v (t_end − 2 h_t/c_L).
-        let outcomes = evaluate_checks(&m, &rows, &scalars);
+        let outcomes = evaluate_checks(&m, &summaries, &scalars);
         let c = (207e9 * 0.7 / (1.3 * 0.4) / 7850.0_f64).sqrt();
         assert!(
             (outcomes[0].reference - 0.004 / c).abs() < 1e-18,

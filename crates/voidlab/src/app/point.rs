@@ -22,7 +22,7 @@ use crate::formulas;
 use crate::report::decimate::RowDecimator;
 use crate::report::plot::{write_heat_map, write_line_plot, HeatMap, LinePlot, Series};
 use crate::report::{self, json_number, CsvStream};
-use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
+use voidlab_kernels::material::{Behaviour, BehaviourVisitor, DissipationChannel};
 use voidlab_kernels::tensor;
 use voidlab_sim::driver::{
     run_path_observed, LoadingPath, LocalizationProbe, LocalizationSample, NoProbe, PointRecord,
@@ -158,16 +158,27 @@ pub struct PreparedPoint {
     pub history_every: usize,
 }
 
-/// The history columns of a point case with these effects, in order.
-pub fn history_columns(bifurcation: bool, decohesion: bool) -> Vec<&'static str> {
-    let mut c: Vec<&str> = BASE_COLUMNS.to_vec();
-    c.extend(DISSIPATION_COLUMNS);
+/// The history columns of a point run, in order: the fixed ones, `d_creep` for a behaviour
+/// with a creep channel, the localization columns with `[bifurcation]`, the crack columns
+/// with decohesion, then the behaviour's other variables.
+pub fn history_columns(
+    bifurcation: bool,
+    decohesion: bool,
+    creep: bool,
+    extra: &[String],
+) -> Vec<String> {
+    let mut c: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
+    c.extend(DISSIPATION_COLUMNS.iter().map(|s| s.to_string()));
+    if creep {
+        c.push("d_creep".into());
+    }
     if bifurcation {
-        c.extend(BIFURCATION_COLUMNS);
+        c.extend(BIFURCATION_COLUMNS.iter().map(|s| s.to_string()));
     }
     if decohesion {
-        c.extend(DECOHESION_COLUMNS);
+        c.extend(DECOHESION_COLUMNS.iter().map(|s| s.to_string()));
     }
+    c.extend(extra.iter().cloned());
     c
 }
 
@@ -181,7 +192,7 @@ pub fn quantities(case: &PointCase, path: &LoadingPath) -> Quantities {
     };
     q.add(
         QuantityKind::Column,
-        &history_columns(bif, case.decohesion.is_some()),
+        &history_columns(bif, case.decohesion.is_some(), false, &[]),
     );
     if bif {
         q.add(QuantityKind::OnsetOnly, &ONSET_MEASURES);
@@ -209,6 +220,10 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
     )?;
     let path = case.path.build(file)?;
     let settings = case.solver.settings(file)?;
+    let spec = MaterialSpec {
+        substepping: case.solver.max_porosity_growth,
+        ..spec
+    };
     let history_every = match case.output.history_every {
         None => 1,
         Some(n) if (1..=1_000_000_000).contains(&n) => n,
@@ -220,12 +235,12 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
             ))
         }
     };
-    let checks = build_checks(file, text, &case.check, &formulas::known)?;
+    let mut checks = build_checks(file, text, &case.check, &formulas::known)?;
     validate_checks(
         file,
         text,
         &case.check,
-        &checks,
+        &mut checks,
         &quantities(&case, &path),
         &|f, q| formulas::supports(&spec, f, q),
     )?;
@@ -249,6 +264,8 @@ pub struct PointResults {
     pub last: Row,
     /// The run scalars.
     pub scalars: Row,
+    /// The history columns.
+    pub columns: Vec<String>,
     /// How the run ended.
     pub status: RunStatus,
     /// The failure event as JSON (null if none).
@@ -279,7 +296,7 @@ pub struct PointResults {
 #[derive(Debug)]
 pub struct PlotData {
     /// The history columns.
-    pub columns: Vec<&'static str>,
+    pub columns: Vec<String>,
     /// The decimated rows.
     pub rows: RowDecimator,
     /// `det A(n)/det A^e` over the hemisphere at the onset (or at the lowest ratio).
@@ -288,36 +305,96 @@ pub struct PlotData {
 
 impl PlotData {
     fn column(&self, name: &str) -> Vec<f64> {
-        match self.columns.iter().position(|c| *c == name) {
+        match self.columns.iter().position(|c| c == name) {
             Some(i) => self.rows.column(i),
             None => Vec::new(),
         }
     }
 }
 
-fn history_row<S, P: SampleColumns>(r: &PointRecord<S, P>, with_crack: bool) -> Vec<f64> {
-    let e = tensor::to_components(&r.strain);
-    let s = tensor::to_components(&r.stress);
-    let l = &r.ledger;
-    let mut row: Vec<f64> = Vec::with_capacity(BASE_COLUMNS.len() + 2 + P::NAMES.len() + 3);
-    row.push(r.time);
-    row.extend(e.iter().chain(s.iter()));
-    row.extend([
-        tensor::mean(&r.stress),
-        tensor::von_mises(&r.stress),
-        r.porosity,
-        r.matrix_plastic_strain,
-        l.external_work,
-        l.stored,
-        l.plastic_dissipation,
-        l.decohesion_dissipation,
-    ]);
-    r.sample.push_values(&mut row);
-    if with_crack {
-        let c = r.crack.unwrap_or_default();
-        row.extend([c.opening, c.sliding, c.effective_traction]);
+/// Variables of a behaviour that are not history columns: the crack's flags (visible through
+/// `opening` and summary.json).
+pub const UNLISTED_VARIABLES: [&str; 2] = ["crack_started", "crack_separated"];
+
+/// How a point run's history rows are formed from the records of one behaviour: which of its
+/// variables fill the fixed columns `porosity`, `matrix_plastic_strain` and the crack
+/// columns, and which follow as columns of their own (a foreign model's `statev1 …`).
+#[derive(Debug, Clone)]
+pub struct HistoryLayout {
+    /// The columns, in order.
+    pub columns: Vec<String>,
+    porosity: Option<usize>,
+    matrix_plastic_strain: Option<usize>,
+    crack: Option<[usize; 3]>,
+    creep: bool,
+    extra: Vec<usize>,
+}
+
+impl HistoryLayout {
+    /// The layout of `behaviour`'s records, with the localization columns if `bifurcation`.
+    pub fn new<B: Behaviour>(behaviour: &B, bifurcation: bool) -> Self {
+        let names = behaviour.variables();
+        let find = |n: &str| names.iter().position(|v| v == n);
+        let crack = match (find("opening"), find("sliding"), find("effective_traction")) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        let fixed: Vec<&str> = ["porosity", "matrix_plastic_strain"]
+            .into_iter()
+            .chain(DECOHESION_COLUMNS)
+            .chain(UNLISTED_VARIABLES)
+            .collect();
+        let extra: Vec<usize> = (0..names.len())
+            .filter(|&i| !fixed.contains(&names[i].as_str()))
+            .collect();
+        let creep = behaviour
+            .dissipation_channels()
+            .contains(&DissipationChannel::Creep);
+        let extra_names: Vec<String> = extra.iter().map(|&i| names[i].clone()).collect();
+        Self {
+            columns: history_columns(bifurcation, crack.is_some(), creep, &extra_names),
+            porosity: find("porosity"),
+            matrix_plastic_strain: find("matrix_plastic_strain"),
+            crack,
+            creep,
+            extra,
+        }
     }
-    row
+
+    /// The history row of a record.
+    pub fn row<B: Behaviour, P: SampleColumns>(
+        &self,
+        behaviour: &B,
+        r: &PointRecord<B::State, P>,
+    ) -> Vec<f64> {
+        let e = tensor::to_components(&r.strain);
+        let s = tensor::to_components(&r.stress);
+        let l = &r.ledger;
+        let var = |i: Option<usize>| i.map_or(0.0, |i| behaviour.variable(&r.state, i));
+        let mut row: Vec<f64> = Vec::with_capacity(self.columns.len());
+        row.push(r.time);
+        row.extend(e.iter().chain(s.iter()));
+        row.extend([
+            tensor::mean(&r.stress),
+            tensor::von_mises(&r.stress),
+            var(self.porosity),
+            var(self.matrix_plastic_strain),
+            l.external_work,
+            l.stored,
+            l.plastic_dissipation,
+            l.decohesion_dissipation,
+        ]);
+        if self.creep {
+            row.push(l.creep_dissipation);
+        }
+        r.sample.push_values(&mut row);
+        if let Some(c) = self.crack {
+            row.extend(c.map(|i| behaviour.variable(&r.state, i)));
+        }
+        row.extend(self.extra.iter().map(|&i| behaviour.variable(&r.state, i)));
+        debug_assert_eq!(row.len(), self.columns.len());
+        row
+    }
 }
 
 /// Adds `normal_angle_deg` (angle between n and e1) and `opening_fraction` (|m·n|) to a row
@@ -342,7 +419,7 @@ pub fn add_mode_measures(row: &mut Row) {
     }
 }
 
-fn named(columns: &[&str], values: &[f64]) -> Row {
+fn named(columns: &[String], values: &[f64]) -> Row {
     columns
         .iter()
         .map(|c| c.to_string())
@@ -352,15 +429,15 @@ fn named(columns: &[&str], values: &[f64]) -> Row {
 
 /// The onset of a run as a row (history columns and mode measures) and as summary.json's
 /// `onset` object (null if none).
-pub fn onset_of<S, P: SampleColumns>(
-    run: &PointRun<S, P>,
-    with_crack: bool,
+pub fn onset_of<B: Behaviour, P: SampleColumns>(
+    behaviour: &B,
+    layout: &HistoryLayout,
+    run: &PointRun<B::State, P>,
 ) -> (Option<Row>, Value) {
     let Some(o) = &run.onset else {
         return (None, Value::Null);
     };
-    let cols = history_columns(!P::NAMES.is_empty(), with_crack);
-    let mut row = named(&cols, &history_row(&o.record, with_crack));
+    let mut row = named(&layout.columns, &layout.row(behaviour, &o.record));
     add_mode_measures(&mut row);
     let mut j = serde_json::Map::new();
     j.insert("step".into(), json!(o.step));
@@ -437,15 +514,15 @@ impl Simulate<'_> {
     {
         let start = Instant::now();
         let prep = self.prep;
-        let with_crack = prep.case.decohesion.is_some();
-        let cols = history_columns(!P::Sample::NAMES.is_empty(), with_crack);
+        let layout = HistoryLayout::new(b, !P::Sample::NAMES.is_empty());
+        let cols = &layout.columns;
         let (t0, t1) = (
             self.path.times[0],
             *self.path.times.last().expect("validated path"),
         );
-        let mut checks = CheckStream::new(&prep.checks, &cols, t1 - t0);
+        let mut checks = CheckStream::new(&prep.checks, cols, t1 - t0);
         let mut csv = match self.history_to {
-            Some(p) => Some(CsvStream::create(p, &cols)?),
+            Some(p) => Some(CsvStream::create(p, cols)?),
             None => None,
         };
         let mut selector = HistorySelector {
@@ -466,7 +543,7 @@ impl Simulate<'_> {
         let mut seen = 0usize;
         let mut sink = self.sink.take();
         let run = run_path_observed(b, self.path, &prep.settings, probe, initial, &mut |r| {
-            let row = history_row(r, with_crack);
+            let row = layout.row(b, r);
             checks.observe(&row);
             if let Some(s) = sink.as_mut() {
                 s(&row);
@@ -480,7 +557,8 @@ impl Simulate<'_> {
                 }
             }
             if let Some(csv) = csv.as_mut() {
-                let first_yield = !selector.yielded && r.matrix_plastic_strain > 0.0;
+                // first yield: the first record that has dissipated plastically
+                let first_yield = !selector.yielded && r.ledger.plastic_dissipation > 0.0;
                 selector.yielded |= first_yield;
                 let event = first_yield || r.onset_in_step || r.failure.is_some();
                 selector.offer(row, event, csv);
@@ -508,7 +586,7 @@ impl Simulate<'_> {
             }
             None => 0,
         };
-        let (mut onset_row, mut onset_json) = onset_of(&run, with_crack);
+        let (mut onset_row, mut onset_json) = onset_of(b, &layout, &run);
         if let (Some(row), Some(p), true) = (
             onset_row.as_mut(),
             prep.spec.gtn(),
@@ -542,7 +620,7 @@ impl Simulate<'_> {
                 (l.plastic_dissipation + l.decohesion_dissipation) * le,
             );
         }
-        let last = named(&cols, &history_row(&run.last, with_crack));
+        let last = named(cols, &layout.row(b, &run.last));
         let (status, failure_json) = match &run.end {
             RunEnd::Completed => (RunStatus::Complete, Value::Null),
             RunEnd::MaterialFailure(f) => {
@@ -609,6 +687,7 @@ impl Simulate<'_> {
             outcomes,
             last,
             scalars,
+            columns: cols.clone(),
             status,
             failure_json,
             effects,
@@ -667,10 +746,7 @@ pub fn simulate_collect(
         &RunOptions::default(),
         Some(&mut sink),
     )?;
-    let mut table = report::Table::new(&history_columns(
-        prep.case.bifurcation.is_some(),
-        prep.case.decohesion.is_some(),
-    ));
+    let mut table = report::Table::new(&pr.columns);
     for r in rows {
         table.push(r);
     }
@@ -765,7 +841,7 @@ fn plots(prep: &PreparedPoint, data: &PlotData, out: &Path) -> Result<(), AppErr
 
 /// `det_a_ratio` against time and the hemisphere heat map of `det A(n)/det A^e`.
 fn bifurcation_plots(prep: &PreparedPoint, data: &PlotData, out: &Path) -> Result<(), AppError> {
-    if !data.columns.contains(&"det_a_ratio") {
+    if !data.columns.iter().any(|c| c == "det_a_ratio") {
         return Ok(());
     }
     let (t, g) = (data.column("time"), data.column("det_a_ratio"));

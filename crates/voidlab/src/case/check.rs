@@ -165,6 +165,9 @@ pub struct Check {
     pub group: CheckGroup,
     /// The independent reference, in words.
     pub source: String,
+    /// Where the quantity comes from, resolved against what the case produces before it runs
+    /// ([`validate_checks`]).
+    pub kind: QuantityKind,
 }
 
 /// Finds `name` relative to the case file's folder or any of its ancestors, then the
@@ -394,6 +397,7 @@ impl CheckConfig {
             compare: self.compare.unwrap_or_default(),
             group: self.group.unwrap_or_default(),
             source: self.source.clone().unwrap_or_default(),
+            kind: QuantityKind::Column,
         })
     }
 }
@@ -442,10 +446,11 @@ pub fn check_line(text: &str, i: usize, key: Option<&str>) -> Option<usize> {
 }
 
 /// Where a quantity comes from, which decides where a check may read it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum QuantityKind {
     /// A history column: readable at every `at`, and the only kind for `max`/`min` and for
     /// CSV references.
+    #[default]
     Column,
     /// A measure of the located onset only (`at = "onset"`).
     OnsetOnly,
@@ -548,11 +553,11 @@ pub fn validate_checks(
     file: &Path,
     text: &str,
     configs: &[CheckConfig],
-    checks: &[Check],
+    checks: &mut [Check],
     quantities: &Quantities,
     formula_supports: &dyn Fn(&str, &str) -> Result<(), String>,
 ) -> Result<(), CaseError> {
-    for (i, (cfg, c)) in configs.iter().zip(checks).enumerate() {
+    for (i, (cfg, c)) in configs.iter().zip(checks.iter_mut()).enumerate() {
         let err = |k: &str, m: String| cfg.error(file, text, i, k, m);
         let Some(kind) = quantities.kind_of(&c.quantity) else {
             return Err(err(
@@ -564,6 +569,7 @@ pub fn validate_checks(
                 ),
             ));
         };
+        c.kind = kind;
         if let Some(allowed) = quantities.allowed_at {
             if cfg.at.is_some() && !allowed.contains(&at_name(c.at).as_str()) {
                 return Err(err(

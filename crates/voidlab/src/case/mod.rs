@@ -87,6 +87,9 @@ pub struct SolverConfig {
     pub max_iterations: Option<usize>,
     /// Maximum number of step halvings (default 12).
     pub max_cuts: Option<usize>,
+    /// Substep every constitutive update so that the porosity grows by at most this factor
+    /// per piece (as the MPM does with 1.1); absent: no substepping.
+    pub max_porosity_growth: Option<f64>,
 }
 
 impl SolverConfig {
@@ -125,6 +128,17 @@ impl SolverConfig {
                 ));
             }
             s.max_cuts = n;
+        }
+        if let Some(g) = self.max_porosity_growth {
+            require_range(
+                file,
+                "solver.max_porosity_growth",
+                g,
+                1.0,
+                false,
+                100.0,
+                true,
+            )?;
         }
         Ok(s)
     }

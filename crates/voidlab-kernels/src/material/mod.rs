@@ -5,6 +5,8 @@
 //! increment, or a typed [`MaterialError`]. Drivers (point driver, MPM) are generic over
 //! [`Behaviour`], so an effect a case does not ask for is not compiled into its hot loop.
 
+pub mod substep;
+
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
 use crate::tensor::{Mandel, Mandel4};
@@ -170,6 +172,72 @@ impl TangentStore {
     }
 }
 
+/// One step of a path: the strain increment and the time interval it spans.
+///
+/// Rate-independent kernels read only the strain; rate-dependent ones (and foreign models
+/// behind the UMAT interface, which receive `TIME` and `DTIME`) read the times too. A bare
+/// strain increment converts into an increment at time 0 with `dt = 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Increment {
+    /// Strain increment Δε (Mandel).
+    pub strain: Mandel,
+    /// Time at the start of the step.
+    pub time: f64,
+    /// Time increment Δt.
+    pub dt: f64,
+}
+
+impl Increment {
+    /// The increment `strain` over `[time, time + dt]`.
+    pub fn new(strain: Mandel, time: f64, dt: f64) -> Self {
+        Self { strain, time, dt }
+    }
+}
+
+/// What a behaviour's update accepts as its increment: an [`Increment`], or a bare strain
+/// increment (Mandel), which is one at time 0 with `dt = 0`.
+pub trait AsIncrement {
+    /// The increment.
+    fn as_increment(&self) -> Increment;
+}
+
+impl AsIncrement for Increment {
+    #[inline]
+    fn as_increment(&self) -> Increment {
+        *self
+    }
+}
+
+impl AsIncrement for Mandel {
+    #[inline]
+    fn as_increment(&self) -> Increment {
+        Increment::new(*self, 0.0, 0.0)
+    }
+}
+
+/// A named dissipation channel of a behaviour: each channel is one term of the energy
+/// ledger (`d_plastic`, `d_decohesion`, `d_creep` per unit volume).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DissipationChannel {
+    /// Plastic work `σ : Δε_p` (GTN, a UMAT's SPD).
+    Plastic,
+    /// Decohesion work `τ · Δ[u] / L_e`.
+    Decohesion,
+    /// Creep (viscous) dissipation (a UMAT's SCD).
+    Creep,
+}
+
+impl DissipationChannel {
+    /// The ledger column of the channel.
+    pub fn column(&self) -> &'static str {
+        match self {
+            DissipationChannel::Plastic => "d_plastic",
+            DissipationChannel::Decohesion => "d_decohesion",
+            DissipationChannel::Creep => "d_creep",
+        }
+    }
+}
+
 /// Result of one constitutive update (the tangents go to the caller's [`Tangents`]).
 #[derive(Debug, Clone)]
 pub struct Update<S> {
@@ -179,39 +247,51 @@ pub struct Update<S> {
     pub plastic_dissipation: f64,
     /// Decohesion dissipation increment per unit volume, `τ · Δ[u] / L_e` (J/m³).
     pub decohesion_dissipation: f64,
+    /// Creep dissipation increment per unit volume (J/m³).
+    pub creep_dissipation: f64,
 }
 
 impl<S> Update<S> {
     /// A step that dissipates nothing.
     pub fn elastic(state: S) -> Self {
+        Self::dissipating(state, 0.0, 0.0)
+    }
+
+    /// A step with plastic and decohesion dissipation (no creep).
+    pub fn dissipating(state: S, plastic: f64, decohesion: f64) -> Self {
         Self {
             state,
-            plastic_dissipation: 0.0,
-            decohesion_dissipation: 0.0,
+            plastic_dissipation: plastic,
+            decohesion_dissipation: decohesion,
+            creep_dissipation: 0.0,
         }
+    }
+
+    /// The dissipation of one channel.
+    pub fn dissipation(&self, channel: DissipationChannel) -> f64 {
+        match channel {
+            DissipationChannel::Plastic => self.plastic_dissipation,
+            DissipationChannel::Decohesion => self.decohesion_dissipation,
+            DissipationChannel::Creep => self.creep_dissipation,
+        }
+    }
+
+    /// Adds the dissipation of `other` (a later piece of the same increment).
+    pub fn add_dissipation(&mut self, other: &Update<S>) {
+        self.plastic_dissipation += other.plastic_dissipation;
+        self.decohesion_dissipation += other.decohesion_dissipation;
+        self.creep_dissipation += other.creep_dissipation;
     }
 }
 
-/// What a decohesion behaviour reports about its crack.
+/// A small-strain constitutive behaviour (MFront's "behaviour" layer): a pure function of
+/// (parameters, state, increment) that returns the new state, the tangents asked for and the
+/// dissipation, or a typed [`MaterialError`].
 ///
-/// ```text
-/// opening = [u]·n,   sliding = |[u] − ([u]·n) n|,   τ_e = sqrt(<τ_n/τ_n0>² + (τ_t/τ_t0)²)
-/// ```
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct CrackObservables {
-    /// Normal opening `[u]·n` (m).
-    pub opening: f64,
-    /// Tangential sliding magnitude (m).
-    pub sliding: f64,
-    /// Effective traction `τ_e` (dimensionless, 1 on the decohesion surface at onset).
-    pub effective_traction: f64,
-    /// Whether the crack has started (the point is past its onset).
-    pub started: bool,
-    /// Whether the crack has separated fully (it transmits no traction in tension).
-    pub separated: bool,
-}
-
-/// A small-strain constitutive behaviour.
+/// A behaviour names its internal variables ([`Self::variables`]) and its dissipation
+/// channels ([`Self::dissipation_channels`]), so drivers and outputs need no model-specific
+/// getters: the porosity of GTN, the opening of a crack or the `STATEV` of a foreign model
+/// are all variables.
 pub trait Behaviour: Send + Sync {
     /// Internal state at a material point, including the stress.
     type State: Clone + std::fmt::Debug + Send + Sync;
@@ -225,25 +305,37 @@ pub trait Behaviour: Send + Sync {
     /// The virgin state (zero stress).
     fn initial_state(&self) -> Self::State;
 
-    /// Integrates one strain increment from `state`, writing the tangents `tangents` asks for.
+    /// Integrates one increment (a strain increment, or an [`Increment`] with its times) from
+    /// `state`, writing the tangents `tangents` asks for.
     fn update(
         &self,
         state: &Self::State,
-        strain_increment: &Mandel,
+        increment: &impl AsIncrement,
         tangents: Tangents<'_>,
     ) -> Result<Update<Self::State>, MaterialError>;
 
     /// Stress held by a state.
     fn stress(&self, state: &Self::State) -> Mandel;
 
-    /// Void volume fraction (0 for dense materials).
-    fn porosity(&self, _state: &Self::State) -> f64 {
-        0.0
+    /// The names of the internal variables, in a fixed order (`porosity`,
+    /// `matrix_plastic_strain`, `opening`, …, or `statev1 …` of a foreign model).
+    fn variables(&self) -> Vec<String> {
+        Vec::new()
     }
 
-    /// Matrix equivalent plastic strain ε_M (0 for elastic materials).
-    fn matrix_plastic_strain(&self, _state: &Self::State) -> f64 {
-        0.0
+    /// The number of internal variables (`variables().len()`, without forming the names).
+    fn variable_count(&self) -> usize {
+        self.variables().len()
+    }
+
+    /// The value of variable `index` (in the order of [`Self::variables`]) in `state`.
+    fn variable(&self, _state: &Self::State, _index: usize) -> f64 {
+        f64::NAN
+    }
+
+    /// The dissipation channels this behaviour books.
+    fn dissipation_channels(&self) -> &'static [DissipationChannel] {
+        &[]
     }
 
     /// True once the point carries no stress any more (f* ≥ f_u, or full separation).
@@ -263,15 +355,19 @@ pub trait Behaviour: Send + Sync {
         self.elasticity().stored_energy(&self.stress(state))
     }
 
-    /// Crack observables (opening, sliding, effective traction) of a decohesion behaviour.
-    fn crack_observables(&self, _state: &Self::State) -> Option<CrackObservables> {
-        None
-    }
+    /// Sets the element length `L_e = V/A` of a behaviour that depends on it (decohesion,
+    /// theory D.1); others ignore it. The MPM sets it per level from the particle size.
+    fn set_effective_length(&mut self, _length: f64) {}
 
     /// Names of the optional effects this behaviour carries (for `summary.json`).
     fn effects(&self) -> Vec<&'static str> {
         Vec::new()
     }
+}
+
+/// The index of the variable called `name`, if the behaviour has one.
+pub fn variable_index<B: Behaviour>(behaviour: &B, name: &str) -> Option<usize> {
+    behaviour.variables().iter().position(|v| v == name)
 }
 
 /// Visitor that receives a concrete, monomorphised behaviour chosen at run time.

@@ -1,0 +1,367 @@
+//! The per-level results of an MPM study, typed: the `levels` entries of summary.json and
+//! the fields checks read.
+//!
+//! [`LevelField`] names every field once; summary.json, the checks' rows, the study scalars
+//! and the validation of a check's quantity all come from it, so they cannot drift apart.
+//!
+//! ```text
+//! dissipated_per_area = D_pl + D_dec
+//! plateau_free_surface_velocity = median u_fs over [t_a + τ/4, t_a + 3τ/4],  t_a = h_t/c_L,  τ = 2 h_f/c_L
+//! arrival_time = first recorded t with u_fs ≥ plateau/2
+//! arrival_time_error = |arrival_time − h_t/c_L| / (h_t/c_L)       (elastic impacts only)
+//! ```
+
+use serde_json::{json, Value};
+
+use voidlab_sim::mpm::{LevelResult, StudyResult};
+
+use crate::checks::Row;
+use crate::report::json_number;
+
+/// A field of one MPM level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LevelField {
+    /// Cell size h (m).
+    CellSize,
+    /// Number of particles.
+    Particles,
+    /// Time steps taken.
+    Steps,
+    /// Wall time of the level (s).
+    WallSeconds,
+    /// Mean free-surface velocity over the last 5 % of the record (m/s).
+    FinalFreeSurfaceVelocity,
+    /// Pullback minimum of the free-surface velocity (m/s), if a pullback is detected.
+    PullbackVelocity,
+    /// Acoustic spall strength ½ ρ c_L Δu (Pa), if a pullback is detected.
+    SpallStrength,
+    /// Plastic dissipation per area (J/m²).
+    DissipatedPlasticPerArea,
+    /// Decohesion dissipation per area (J/m²).
+    DissipatedDecohesionPerArea,
+    /// Relative energy-balance residual at the end time.
+    EnergyError,
+    /// Impact velocity (m/s).
+    ImpactVelocity,
+    /// Decohesion element length h/n_p (m).
+    EffectiveLength,
+    /// Peak free-surface velocity (m/s).
+    MaxFreeSurfaceVelocity,
+    /// Artificial-viscosity dissipation per area (J/m²).
+    DissipatedViscousPerArea,
+    /// Half the last step's internal work (the ledger's time-centring term, J/m²).
+    HalfStepWorkPerArea,
+    /// Largest energy-balance residual over the run.
+    MaxEnergyError,
+    /// Final gap between flyer and target (m).
+    InterfaceGap,
+    /// Particle updates that needed substepping.
+    SubsteppedUpdates,
+    /// Plastic dissipation per area of the damage band (f > 2 f_0, J/m²).
+    DissipatedPlasticLocalizedPerArea,
+    /// Particles whose crack started.
+    StartedCracks,
+    /// Particles whose crack separated fully.
+    SeparatedCracks,
+    /// D_pl + D_dec (J/m²).
+    DissipatedPerArea,
+    /// Median free-surface velocity over the middle half of the elastic pulse (m/s).
+    PlateauFreeSurfaceVelocity,
+    /// First recorded time the free surface reaches half the plateau (s).
+    ArrivalTime,
+    /// Relative error of the arrival time against h_t/c_L (elastic impacts).
+    ArrivalTimeError,
+}
+
+impl LevelField {
+    /// Every field, in the order of summary.json.
+    pub const ALL: [LevelField; 25] = [
+        LevelField::CellSize,
+        LevelField::Particles,
+        LevelField::Steps,
+        LevelField::WallSeconds,
+        LevelField::FinalFreeSurfaceVelocity,
+        LevelField::PullbackVelocity,
+        LevelField::SpallStrength,
+        LevelField::DissipatedPlasticPerArea,
+        LevelField::DissipatedDecohesionPerArea,
+        LevelField::EnergyError,
+        LevelField::ImpactVelocity,
+        LevelField::EffectiveLength,
+        LevelField::MaxFreeSurfaceVelocity,
+        LevelField::DissipatedViscousPerArea,
+        LevelField::HalfStepWorkPerArea,
+        LevelField::MaxEnergyError,
+        LevelField::InterfaceGap,
+        LevelField::SubsteppedUpdates,
+        LevelField::DissipatedPlasticLocalizedPerArea,
+        LevelField::StartedCracks,
+        LevelField::SeparatedCracks,
+        LevelField::DissipatedPerArea,
+        LevelField::PlateauFreeSurfaceVelocity,
+        LevelField::ArrivalTime,
+        LevelField::ArrivalTimeError,
+    ];
+
+    /// The field's name in case files and summary.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            LevelField::CellSize => "cell_size",
+            LevelField::Particles => "particles",
+            LevelField::Steps => "steps",
+            LevelField::WallSeconds => "wall_seconds",
+            LevelField::FinalFreeSurfaceVelocity => "final_free_surface_velocity",
+            LevelField::PullbackVelocity => "pullback_velocity",
+            LevelField::SpallStrength => "spall_strength",
+            LevelField::DissipatedPlasticPerArea => "dissipated_plastic_per_area",
+            LevelField::DissipatedDecohesionPerArea => "dissipated_decohesion_per_area",
+            LevelField::EnergyError => "energy_error",
+            LevelField::ImpactVelocity => "impact_velocity",
+            LevelField::EffectiveLength => "effective_length",
+            LevelField::MaxFreeSurfaceVelocity => "max_free_surface_velocity",
+            LevelField::DissipatedViscousPerArea => "dissipated_viscous_per_area",
+            LevelField::HalfStepWorkPerArea => "half_step_work_per_area",
+            LevelField::MaxEnergyError => "max_energy_error",
+            LevelField::InterfaceGap => "interface_gap",
+            LevelField::SubsteppedUpdates => "substepped_updates",
+            LevelField::DissipatedPlasticLocalizedPerArea => {
+                "dissipated_plastic_localized_per_area"
+            }
+            LevelField::StartedCracks => "started_cracks",
+            LevelField::SeparatedCracks => "separated_cracks",
+            LevelField::DissipatedPerArea => "dissipated_per_area",
+            LevelField::PlateauFreeSurfaceVelocity => "plateau_free_surface_velocity",
+            LevelField::ArrivalTime => "arrival_time",
+            LevelField::ArrivalTimeError => "arrival_time_error",
+        }
+    }
+
+    /// The field called `name`.
+    pub fn named(name: &str) -> Option<LevelField> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// Whether summary.json's `levels` entries carry the field (the others are derived
+    /// measures that checks read).
+    pub fn in_summary(self) -> bool {
+        !matches!(
+            self,
+            LevelField::DissipatedPerArea
+                | LevelField::PlateauFreeSurfaceVelocity
+                | LevelField::ArrivalTime
+                | LevelField::ArrivalTimeError
+        )
+    }
+
+    /// Whether the field is a count (an integer in summary.json).
+    fn is_count(self) -> bool {
+        matches!(
+            self,
+            LevelField::Particles
+                | LevelField::Steps
+                | LevelField::SubsteppedUpdates
+                | LevelField::StartedCracks
+                | LevelField::SeparatedCracks
+        )
+    }
+
+    /// Whether a study has the field: `arrival_time_error` only for an elastic impact.
+    pub fn applies(self, elastic_impact: bool) -> bool {
+        self != LevelField::ArrivalTimeError || elastic_impact
+    }
+}
+
+/// The fields of one level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelSummary {
+    values: Vec<Option<f64>>,
+}
+
+impl LevelSummary {
+    /// The summary of `level` of `study`; `exact_arrival` is h_t/c_L for an elastic impact.
+    pub fn of(study: &StudyResult, level: &LevelResult, exact_arrival: Option<f64>) -> Self {
+        let (plateau, arrival) = elastic_pulse(study, level);
+        let count = |n: usize| Some(n as f64);
+        let l = level;
+        let values = LevelField::ALL
+            .iter()
+            .map(|f| match f {
+                LevelField::CellSize => Some(l.cell_size),
+                LevelField::Particles => count(l.particles),
+                LevelField::Steps => count(l.steps),
+                LevelField::WallSeconds => Some(l.wall_seconds),
+                LevelField::FinalFreeSurfaceVelocity => Some(l.signal.final_velocity),
+                LevelField::PullbackVelocity => l.signal.pullback_velocity,
+                LevelField::SpallStrength => l.signal.spall_strength,
+                LevelField::DissipatedPlasticPerArea => Some(l.ledger.plastic),
+                LevelField::DissipatedDecohesionPerArea => Some(l.ledger.decohesion),
+                LevelField::EnergyError => Some(l.ledger.error()),
+                LevelField::ImpactVelocity => Some(l.impact_velocity),
+                LevelField::EffectiveLength => Some(l.effective_length),
+                LevelField::MaxFreeSurfaceVelocity => Some(l.signal.max_velocity),
+                LevelField::DissipatedViscousPerArea => Some(l.ledger.viscous),
+                LevelField::HalfStepWorkPerArea => Some(l.ledger.half_step_work),
+                LevelField::MaxEnergyError => Some(l.max_energy_error),
+                LevelField::InterfaceGap => Some(l.interface_gap),
+                LevelField::SubsteppedUpdates => count(l.substepped_updates),
+                LevelField::DissipatedPlasticLocalizedPerArea => {
+                    Some(l.localized_plastic_dissipation)
+                }
+                LevelField::StartedCracks => count(l.started_cracks),
+                LevelField::SeparatedCracks => count(l.separated_cracks),
+                LevelField::DissipatedPerArea => Some(l.ledger.plastic + l.ledger.decohesion),
+                LevelField::PlateauFreeSurfaceVelocity => plateau,
+                LevelField::ArrivalTime => arrival,
+                LevelField::ArrivalTimeError => match (arrival, exact_arrival) {
+                    (Some(t), Some(exact)) => Some((t - exact).abs() / exact),
+                    _ => None,
+                },
+            })
+            .collect();
+        Self { values }
+    }
+
+    /// The value of a field (None where it does not exist, e.g. no pullback).
+    pub fn get(&self, field: LevelField) -> Option<f64> {
+        let i = LevelField::ALL
+            .iter()
+            .position(|f| *f == field)
+            .expect("every field is in ALL");
+        self.values[i]
+    }
+
+    /// The fields that exist, by name, for checks and formulas.
+    pub fn row(&self) -> Row {
+        LevelField::ALL
+            .iter()
+            .zip(&self.values)
+            .filter_map(|(f, v)| v.map(|v| (f.name().to_string(), v)))
+            .collect()
+    }
+
+    /// The `levels` entry of summary.json (absent values are `null`, counts integers).
+    pub fn to_json(&self) -> Value {
+        let mut m = serde_json::Map::new();
+        for (f, v) in LevelField::ALL.iter().zip(&self.values) {
+            if !f.in_summary() {
+                continue;
+            }
+            let value = match v {
+                Some(x) if f.is_count() => json!(*x as u64),
+                Some(x) => json_number(*x),
+                None => Value::Null,
+            };
+            m.insert(f.name().to_string(), value);
+        }
+        Value::Object(m)
+    }
+}
+
+/// The plateau and arrival of the elastic pulse on the free surface (module documentation).
+fn elastic_pulse(study: &StudyResult, level: &LevelResult) -> (Option<f64>, Option<f64>) {
+    let tau = 2.0 * study.scene.flyer_thickness / study.wave_speed;
+    let t_wave = study.scene.target_thickness / study.wave_speed;
+    let mut mid: Vec<f64> = level
+        .free_surface
+        .iter()
+        .filter(|p| p.0 >= t_wave + 0.25 * tau && p.0 <= t_wave + 0.75 * tau)
+        .map(|p| p.1)
+        .collect();
+    if mid.is_empty() {
+        return (None, None);
+    }
+    mid.sort_by(f64::total_cmp);
+    let plateau = mid[mid.len() / 2];
+    let arrival = level
+        .free_surface
+        .iter()
+        .find(|p| p.1 >= 0.5 * plateau && plateau > 0.0)
+        .map(|p| p.0);
+    (Some(plateau), arrival)
+}
+
+/// The statistics of a level field across the levels of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Statistic {
+    /// `spread_<field>` = (max − min)/|mean| over the levels.
+    Spread,
+    /// `finest_change_<field>` = |f(finest) − f(second finest)| / |f(finest)|.
+    FinestChange,
+    /// `coarsest_over_finest_<field>` = f(coarsest)/f(finest).
+    CoarsestOverFinest,
+}
+
+impl Statistic {
+    /// Every statistic.
+    pub const ALL: [Statistic; 3] = [
+        Statistic::Spread,
+        Statistic::FinestChange,
+        Statistic::CoarsestOverFinest,
+    ];
+
+    /// The name prefix of its study scalars.
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Statistic::Spread => "spread_",
+            Statistic::FinestChange => "finest_change_",
+            Statistic::CoarsestOverFinest => "coarsest_over_finest_",
+        }
+    }
+
+    /// The statistic of `values` (one per level, coarse to fine), if defined.
+    pub fn of(self, values: &[f64]) -> Option<f64> {
+        let n = values.len();
+        match self {
+            Statistic::Spread if n >= 1 => {
+                let (lo, hi) = values
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                        (a.min(*x), b.max(*x))
+                    });
+                let mean = values.iter().sum::<f64>() / n as f64;
+                Some((hi - lo) / mean.abs())
+            }
+            Statistic::FinestChange if n >= 2 => {
+                let (f, g) = (values[n - 1], values[n - 2]);
+                Some((f - g).abs() / f.abs())
+            }
+            Statistic::CoarsestOverFinest if n >= 2 => Some(values[0] / values[n - 1]),
+            _ => None,
+        }
+    }
+}
+
+/// The study scalars of every field that every level has, by name.
+pub fn study_scalars(levels: &[LevelSummary]) -> Row {
+    let mut s = Row::new();
+    for f in LevelField::ALL {
+        let v: Vec<f64> = levels.iter().filter_map(|l| l.get(f)).collect();
+        if v.len() != levels.len() || v.is_empty() {
+            continue;
+        }
+        for stat in Statistic::ALL {
+            if let Some(x) = stat.of(&v) {
+                s.insert(format!("{}{}", stat.prefix(), f.name()), x);
+            }
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_field_works() {
+        for f in LevelField::ALL {
+            assert_eq!(LevelField::named(f.name()), Some(f));
+        }
+        assert_eq!(LevelField::named("nope"), None);
+        assert!(!LevelField::ArrivalTimeError.applies(false));
+        assert_eq!(Statistic::FinestChange.of(&[1.0, 2.0, 4.0]), Some(0.5));
+        assert_eq!(Statistic::CoarsestOverFinest.of(&[1.0, 4.0]), Some(0.25));
+        assert!((Statistic::Spread.of(&[1.0, 3.0]).unwrap() - 1.0).abs() < 1e-15);
+        assert_eq!(Statistic::FinestChange.of(&[1.0]), None);
+    }
+}
