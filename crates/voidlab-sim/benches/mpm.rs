@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the flyer-plate MPM: the finest level of the paper's mesh study
 //! (h = 62.5 µm, 720 particles, 0–5 µs), elastic, Gurson and Gurson + decohesion, all at
 //! 150 m/s (the Gurson case's velocity; the bundled decohesion case now runs 500 m/s with
-//! nucleation, docs/notes/mpm4.md). Throughput is reported in particle-steps per second
+//! nucleation, docs/notes/mpm.md). Throughput is reported in particle-steps per second
 //! (`docs/benchmarks.md`).
 
 use std::time::Duration;

@@ -4,7 +4,7 @@
 //!
 //! Reference: theory.md B.5 (q = (1.5, 1, 2.25): e = 0.003624, cone at 25.5°) and the
 //! semi-analytic rate-form value e = 0.0036235 (C.5 mapping and C.2 simplex maximum, see
-//! `tests/bifurcation_gtn.rs`); continuum tangent A.7 by default, consistent tangent A.6 as
+//! `crates/voidlab-kernels/tests/bifurcation/gtn.rs`); continuum tangent A.7 by default, consistent tangent A.6 as
 //! the option.
 
 use nalgebra::Vector3;
@@ -14,7 +14,7 @@ use voidlab_kernels::gtn::{Gtn, GtnParameters};
 use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore};
 use voidlab_kernels::tensor::Mandel;
 
-/// Semi-analytic onset strain (rate-form integration, tests/bifurcation_gtn.rs).
+/// Semi-analytic onset strain (rate-form integration, crates/voidlab-kernels/tests/bifurcation/gtn.rs).
 const SEMI_ANALYTIC_ONSET: f64 = 0.003_623_491;
 
 /// Onset strain (linear interpolation of the ratio inside the step), its cone angle, and the

@@ -352,7 +352,7 @@ fn hard_cases_handle_errors() {
         .is_err());
 }
 
-/// The MPM reproducer of `docs/notes/mpm2.md` §0: Gurson q = (1, 1, 1) with Chu–Needleman
+/// The MPM reproducer of `docs/notes/mpm.md` §0: Gurson q = (1, 1, 1) with Chu–Needleman
 /// nucleation, at a strongly compacted porosity (f ≈ 4.7e-6 after crush) under a tensile
 /// uniaxial-strain step. The 3×3 return map used to stall at a round-off residual.
 fn mpm_nucleation_model() -> Gtn<NoHardening, NoCoalescence, ChuNeedleman> {
@@ -523,7 +523,7 @@ fn nucleation_near_closed_voids_scan_works() {
     assert!(checked > 1000, "only {checked} tangents checked");
 }
 
-/// The laws of `tests/gtn_properties.rs`'s parameter sets, where the long property runs found
+/// The laws of `crates/voidlab-kernels/tests/gtn/properties.rs`'s parameter sets, where the long property runs found
 /// the cases below: Gurson steel at initial porosity `f0`, with its coalescence
 /// (f_c = 0.04, f_F = 0.2) and nucleation (f_N = 0.04, ε_N = 0.05, s_N = 0.02) on request.
 fn property_set(f0: f64, coalescence: bool, nucleation: bool) -> GtnParameters {
@@ -841,7 +841,7 @@ fn tiny_porosity_growth_is_scale_invariant() {
 /// Goal: where the voids close within one step under extreme compression, the return map's two
 /// branches meet to within the rounding of the compaction, amplified by cosh x. The branches
 /// are the nearly closed porous root and the closed voids (f = 0, von Mises). Found by a
-/// 20,000-case random run of `tests/gtn_properties.rs` (seed 22), whose tangent check
+/// 20,000-case random run of `crates/voidlab-kernels/tests/gtn/properties.rs` (seed 22), whose tangent check
 /// straddled the switch: its central differences erred by J/(2h) for a jump J.
 ///
 /// Reference, an estimate from normality (theory A.5): the step compacts all voids,
@@ -930,7 +930,7 @@ fn void_closure_jump_is_rounding_amplified() {
 
 /// Goal: a large compressive step of a softening matrix whose implicit equations have no root
 /// is reported as `NoSolution`, never as a failed point or a non-converged solve, because cut
-/// into pieces it integrates. Found by a 20,000-case random run of `tests/gtn_properties.rs`
+/// into pieces it integrates. Found by a 20,000-case random run of `crates/voidlab-kernels/tests/gtn/properties.rs`
 /// (seed 44): H = −0.5 GPa, nucleation, backward Euler, f = 6.8 % after a tensile preload,
 /// then one shear-compression increment with tr Δε = −0.068.
 /// - At the full increment `picard` stopped on a false root at the softening bound, because
@@ -1004,7 +1004,7 @@ fn softening_compaction_large_step_is_cut_not_failed() {
 
 /// Goal: a softening step whose R3 has two roots returns the smaller one, the root the step
 /// reaches continuously from ε_M,n, and its consistent tangent is that root's. Found by a
-/// 100,000-case random run of `tests/gtn_properties.rs` (seed 303): H = −0.5 GPa, nucleation,
+/// 100,000-case random run of `crates/voidlab-kernels/tests/gtn/properties.rs` (seed 303): H = −0.5 GPa, nucleation,
 /// backward Euler, then one shear-compression increment of |Δε| ≈ 0.1. Newton converged to
 /// ε_M = 0.325, on the falling side of (ε_M − ε_M,n) σ_y(ε_M), while its perturbed neighbours
 /// took the root at 0.224, so the tangent was 87 % off their differences.

@@ -15,7 +15,7 @@
 //! the joined node's acceleration, as in a single-field grid, and not the impulse that
 //! equalises the two fields' velocities: applied to the particles, that impulse is a perfectly
 //! inelastic collision of the node's two masses, which at the impact removed
-//! ≈ h/(4 h_f)(1 − S̄/2) of the impact energy (6.7 % at h = 1 mm; docs/notes/mpm3.md). This is
+//! ≈ h/(4 h_f)(1 − S̄/2) of the impact energy (6.7 % at h = 1 mm; docs/notes/mpm.md). This is
 //! the two-pass contact of Bardenhagen et al. (2001), which corrects the interpolated
 //! velocities as well as the integrated ones, with one contact decision per step.
 

@@ -21,13 +21,13 @@
 //! FLIP increment from each body's own old velocity instead (the previous version) hands the
 //! particles the impulse that equalises the two fields at the node — a perfectly inelastic
 //! collision of the node's masses that removed 6.7 % of the impact energy at h = 1 mm in the
-//! first step, independently of Δt (docs/notes/mpm3.md). Deciding the remap's contact anew
+//! first step, independently of Δt (docs/notes/mpm.md). Deciding the remap's contact anew
 //! (instead of reusing J) added a further 1 % loss in the step where the bodies separate.
 //! Why MUSL: the strain increment is computed from the velocities of the *updated* particle
 //! momenta, so a node that carries a tiny mass (a particle just entering a cell, the free
 //! surface) never feeds its poorly determined `p_i/m_i` from step 2 into the stress update;
 //! USL does, and is known to lose energy stability there. MUSL also keeps the energy balance
-//! closed to a fraction of a percent here (tests/mpm_elastic.rs), which the energy ledger
+//! closed to a fraction of a percent here (crates/voidlab-sim/tests/mpm/elastic.rs), which the energy ledger
 //! checks at every level.
 //!
 //! Strain measure: the kernels are small-strain; they receive the engineering increment

@@ -1,7 +1,7 @@
 //! Goal: verify the 1D MPM against the exact solution of a symmetric elastic plate impact
 //! (theory E.1, E.3): a flyer of thickness h_f hits a target of thickness h_t at v. The
 //! linear wave equation (exact for the engineering-strain increments used, see
-//! `src/mpm/step.rs`) gives:
+//! `crates/voidlab-sim/src/mpm/step.rs`) gives:
 //! - particle velocity v/2 and stress −ρ c_L v/2 behind the front in the target;
 //! - arrival at the free surface at h_t/c_L, free-surface velocity v (doubling);
 //! - a square pulse of duration 2 h_f/c_L, then rest until 3 h_t/c_L;
@@ -131,7 +131,7 @@ fn elastic_impact_matches_exact_solution() {
 #[test]
 fn momentum_energy_and_contact_work() {
     // Down to 62.5 µm: the flyer's residual momentum converges more slowly since the contact
-    // stopped dissipating the impact (docs/notes/mpm3.md): 1.6 % of p0 at 125 µm, 0.74 % at
+    // stopped dissipating the impact (docs/notes/mpm.md): 1.6 % of p0 at 125 µm, 0.74 % at
     // 62.5 µm (before: 0.93 % at 125 µm).
     let cells = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
     let levels = study(&cells);

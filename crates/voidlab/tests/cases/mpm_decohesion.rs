@@ -22,7 +22,7 @@
 //!   the spall is complete (E.3/E.4: the scab carries most of the impact momentum), the
 //!   separated particles start near the E.3 plane, and the two finest of the seed's five levels
 //!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity (issue 6). The
-//!   case's sixth level and 7th/8th check runs (docs/notes/mpm4.md) keep u_fs within 0.8 %;
+//!   case's sixth level and 7th/8th check runs (docs/notes/mpm.md) keep u_fs within 0.8 %;
 //!   the total stays within 5 % there but its change grows (1.8, 2.2, 4.7 %), so its
 //!   asymptotic convergence is not claimed. D_dec alone is not asserted to converge: it does
 //!   not (5.4 % between the finest two of six levels, 30 % at the 8th).
@@ -84,7 +84,7 @@ fn run(cells: &[f64], v: f64, opening_energy: f64) -> Result<StudyResult, MpmErr
 }
 
 /// A bundled MPM case run on the seed's five levels (1 mm to 62.5 µm; the cases' sixth level
-/// and the check runs are too slow for a test and are reported in docs/notes/mpm4.md).
+/// and the check runs are too slow for a test and are reported in docs/notes/mpm.md).
 fn run_bundled_on_seed_levels(name: &str) -> (voidlab::app::mpm::PreparedMpm, StudyResult) {
     let file = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .join("cases/mpm")
@@ -217,7 +217,7 @@ fn energy_balance_closes_on_coarse_levels() {
     // Issue 6: the balance residual is below 2 % at the coarse levels too (h = 1 and 0.5 mm
     // of cases/mpm/flyer_plate_decohesion_elastic.toml; the finer ones are checked in
     // decohesion_cure_converges). Before the contact kept the joined nodes single-velocity
-    // (src/mpm/contact.rs) the 1 mm level lost 4.2 %.
+    // (crates/voidlab-sim/src/mpm/contact.rs) the 1 mm level lost 4.2 %.
     let r = run(&[1e-3, 5e-4], 30.0, 1e3).unwrap();
     for l in &r.levels {
         println!(
