@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the localization analysis (theory C.6, issue 4 "Cost"): the global
+//! Criterion benchmarks of the localization analysis (theory C.6; docs/benchmarks.md "Localization search"): the global
 //! `search`, the exact in-plane `search_plane`, and the 1° latitude–longitude `grid_search`
 //! baseline (32,400 determinants), on a rotated generic J2 state at its critical hardening
 //! and on a non-symmetric Rudnicki–Rice tangent.

@@ -1,5 +1,5 @@
-//! Criterion benchmarks of the GTN kernel (issue 2 goals: ≤ 30 ns elastic, ≤ 300 ns plastic
-//! with the consistent tangent; issue 7 §3: effects absent vs present).
+//! Criterion benchmarks of the GTN kernel (goals: ≤ 30 ns elastic, ≤ 300 ns plastic
+//! with the consistent tangent; effects absent vs present).
 
 use std::hint::black_box;
 use std::time::Duration;

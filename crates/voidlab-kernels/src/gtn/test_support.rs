@@ -1,4 +1,4 @@
-//! Shared helpers of the GTN unit tests.
+//! Shared fixtures of the GTN unit tests.
 
 use super::GtnParameters;
 use crate::elasticity::IsotropicElasticity;

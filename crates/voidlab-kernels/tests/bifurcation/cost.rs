@@ -1,5 +1,5 @@
 //! Goal: the global search is cheaper and far more accurate than a 1° latitude–longitude grid,
-//! and never misses the global minimum (issue 4 "Cost").
+//! and never misses the global minimum (docs/benchmarks.md).
 //!
 //! Reference: exact minima of rank-one tangents, `(H − H_crit)/(H + Q:C:P)` with `H_crit` from
 //! theory.md C.3 (J2) and C.4 (Rudnicki–Rice), and a 1e6-point brute-force sampling of the

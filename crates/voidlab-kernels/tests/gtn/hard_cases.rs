@@ -1,4 +1,4 @@
-//! Goal: the GTN kernel stays numerically stable on the hard cases of issue 7 §2 — giant single
+//! Goal: the GTN kernel stays numerically stable on the hard cases of docs/notes/gtn.md — giant single
 //! steps, shock-level trial stresses (100 GPa on a 207 MPa matrix), void closure under
 //! compression, porosity driven through coalescence to failure and beyond, cyclic loading,
 //! and the degenerate values f = 1e-12, f = 0, q = 0, σ_m = 0. Each ends without NaN/inf,
@@ -742,7 +742,7 @@ fn closed_voids_nucleating_in_tension_take_the_growth_branch() {
 /// Goal: the consistent tangent matches central differences (≤ 1e-6) next to failure too.
 /// Found by a 200,000-case `gtn_properties` run: coalescence with f = 0.197 and f_F = 0.2, so
 /// f* = 0.98 f_u and σ ≈ 1 % of σ_0; the tangent is 400× softer than the elastic stiffness.
-/// It failed at 5.7e-6 until the fourth session. The tangent was right: the differences came
+/// It failed at 5.7e-6 before version 0.1.0. The tangent was right: the differences came
 /// from the updates without a tangent, which took their last Newton step unconfirmed on the
 /// assumption that the error left is |R|². Here the convergence constant is ~1e3, and Δε_q was
 /// 2.5e-11 off (docs/notes/gtn.md, "Rare cases found by long property runs").
@@ -780,7 +780,7 @@ fn near_failure_tangent_matches_differences() {
 }
 
 /// Goal: the growth of nearly closed voids in tension does not depend on their magnitude
-/// (docs/notes/gtn.md, "Tiny porosity in tension"; a defect until the fourth session, when
+/// (docs/notes/gtn.md, "Tiny porosity in tension"; a defect before version 0.1.0, when
 /// R1's absolute floor accepted Δε_v = 0 for f ≲ 1e-16 sinh x and f_0 = 1e-30 never grew).
 ///
 /// Reference, a closed form: for f ≪ 1 the implicit step is homogeneous in f, Δε_v = c f_{n+1}

@@ -1,5 +1,5 @@
 //! Goal: property tests of the GTN kernel over wide random ranges of states, increments and
-//! effect combinations (issue 7 §2): every update succeeds (or, where its implicit equations
+//! effect combinations: every update succeeds (or, where its implicit equations
 //! have no root, reports `NoSolution` and succeeds once cut, as the drivers do), returns
 //! finite values, keeps f ∈ [0, 1), ends on or inside the yield surface (Φ ≤ 1e-8),
 //! dissipates σ:Δε_p ≥ 0, and —

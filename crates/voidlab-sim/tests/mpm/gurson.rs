@@ -145,8 +145,8 @@ fn gurson_mesh_study_does_not_converge() {
     let n = r.levels.len();
     let u: Vec<f64> = r.levels.iter().map(|l| l.signal.final_velocity).collect();
     // Compaction to f = 0 in nearly every particle on the two finest levels, and more with
-    // every refinement (measured 0.89, 0.93, 0.97, 0.98, 0.99; 0.62 … 0.98 before the fourth
-    // session's kernel, whose nearly closed voids could not regrow and so did not need to
+    // every refinement (measured 0.89, 0.93, 0.97, 0.98, 0.99; 0.62 … 0.98 before version
+    // 0.1.0's kernel, whose nearly closed voids could not regrow and so did not need to
     // close).
     assert!(closed[n - 2..].iter().all(|c| *c > 0.95), "{closed:?}");
     assert!(closed.windows(2).all(|w| w[1] > w[0]), "{closed:?}");
@@ -199,7 +199,7 @@ fn gurson_spall_window_localizes() {
     let n = r.levels.len();
     assert!(f_max.windows(2).all(|w| w[1] > w[0]), "{f_max:?}");
     // The peak porosity grows more than tenfold from the coarsest to the finest level (0.026 →
-    // 0.65; 0.011 → 0.49 before the fourth session's tiny-porosity fix, docs/notes/gtn.md).
+    // 0.65; 0.011 → 0.49 before version 0.1.0's tiny-porosity fix, docs/notes/gtn.md).
     assert!(
         f_max[n - 1] > 0.4 && f_max[n - 1] > 10.0 * f_max[0] && f_max[0] < 0.05,
         "{f_max:?}"

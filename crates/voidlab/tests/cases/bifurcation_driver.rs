@@ -98,7 +98,7 @@ fn generic_principal_state_brackets_h_crit() {
 
 /// Goal: with coarse steps det A crosses zero inside one step; the driver locates the onset
 /// inside that step (det_a_ratio ≈ 0 there, theory C.6 step 3) and reports it in summary
-/// form, and the effects list names the analysis (issue 7 §2, §3).
+/// form, and the effects list names the analysis.
 #[test]
 fn onset_inside_a_coarse_step_is_located() {
     let text = r#"

@@ -66,7 +66,7 @@ fn verify_table_lists_every_check() {
     assert!(t.contains("PASS") && t.contains("1 cases, 1 checks: 1 passed, 0 failed"));
 }
 
-/// Goal: the mixed-control predictor is second order (docs/benchmarks.md, "Fourth session,
+/// Goal: the mixed-control predictor is second order (docs/benchmarks.md, "The whole
 /// point pipeline"). On the MFront triaxiality-1 path at 10,000 steps, extrapolating the mean
 /// rates of the last two steps leaves a first residual of ~2 tolerances, so a quarter of the
 /// steps need no Newton correction: 7,376 iterations, against 10,447 with the last rate held.

@@ -10,7 +10,7 @@
 //!   D_dec ≥ (separated particles) × G_I;
 //! - D.4: an L_e above the snap-back limit 2 M G_I/τ_n0² is refused with a clear error.
 //!
-//! - The cure (issue 6, "With decohesion"): near the spall threshold (v = 30 m/s, a pulse of
+//! - The cure with an elastic bulk: near the spall threshold (v = 30 m/s, a pulse of
 //!   Z_L v/2 = 702 MPa, 8 % above τ_n0) the decohesion energy per area and the final
 //!   free-surface velocity converge under refinement, the two finest of four levels agree
 //!   within 5 %, and the energy error is below 2 % on every level. The apparent spall
@@ -21,7 +21,7 @@
 //!   `cases/mpm/flyer_plate_decohesion.toml` (500 m/s, tension-only nucleation, G_I = 2 kJ/m²):
 //!   the spall is complete (E.3/E.4: the scab carries most of the impact momentum), the
 //!   separated particles start near the E.3 plane, and the two finest of the seed's five levels
-//!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity (issue 6). The
+//!   agree within 5 % in D_pl + D_dec and in the final free-surface velocity. The
 //!   case's sixth level and 7th/8th check runs (docs/notes/mpm.md) keep u_fs within 0.8 %;
 //!   the total stays within 5 % there but its change grows (1.8, 2.2, 4.7 %), so its
 //!   asymptotic convergence is not claimed. D_dec alone is not asserted to converge: it does

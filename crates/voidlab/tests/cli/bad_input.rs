@@ -1,5 +1,5 @@
 //! Goal: every malformed case exits with code 2, never panics, never leaves a `summary.json`,
-//! and names the file, the key and the problem (issue 3, "Bad input"; interface.md exit codes).
+//! and names the file, the key and the problem (docs/interface.md, exit codes).
 
 use std::path::PathBuf;
 use std::process::Command;
