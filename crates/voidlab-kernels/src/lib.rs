@@ -12,7 +12,8 @@
 //! - [`gtn`]: Gurson–Tvergaard–Needleman porous plasticity (docs/theory.md §A, §B);
 //! - [`bifurcation`]: loss of material stability through the acoustic tensor (§C);
 //! - [`decohesion`]: the dissipation-based decohesion law (§D);
-//! - [`roots`], [`elementary`]: scalar root finding and accurate elementary functions;
+//! - [`solvers`]: the safeguarded Newton, Illinois and golden-section methods every model
+//!   uses; [`elementary`]: accurate elementary functions;
 //! - [`error`]: the typed errors.
 
 pub mod bifurcation;
@@ -23,5 +24,5 @@ pub mod elementary;
 pub mod error;
 pub mod gtn;
 pub mod material;
-pub mod roots;
+pub mod solvers;
 pub mod tensor;

@@ -21,6 +21,6 @@ pub mod report;
 
 // The kernels and the integrators, under one name for users of this crate.
 pub use voidlab_kernels::{
-    bifurcation, decohesion, elastic, elasticity, elementary, error, gtn, material, roots, tensor,
+    bifurcation, decohesion, elastic, elasticity, elementary, error, gtn, material, solvers, tensor,
 };
 pub use voidlab_sim::{driver, mpm};

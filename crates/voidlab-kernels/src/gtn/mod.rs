@@ -9,7 +9,8 @@
 //! * [`porosity`]: f_u, f* (Tvergaard–Needleman) and Chu–Needleman nucleation as laws;
 //! * [`hardening`]: the matrix flow stress law;
 //! * `yield_function`: Φ and its derivatives in an overflow-free logarithmic form;
-//! * `return_map`: the safeguarded Aravas return map (reduced 2×2 or full 4×4);
+//! * `return_map`: the safeguarded Aravas return map (reduced 2×2, or full 3×3: theory A.5's
+//!   4×4 with f eliminated), one branch per file;
 //! * `tangent`: consistent (A.6) and continuum (A.7) tangents;
 //! * [`behaviour`]: [`Gtn`], [`GtnState`] and the [`Behaviour`](crate::material::Behaviour) impl;
 //! * [`closed_form`]: the analytic references of theory B.
