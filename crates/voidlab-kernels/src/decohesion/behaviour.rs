@@ -19,8 +19,10 @@ use crate::error::{MaterialError, ParameterError};
 use crate::material::{
     Behaviour, BehaviourVisitor, TangentRequest, TangentStore, Tangents, Update,
 };
+use crate::solvers::{illinois_keeping, Bracket};
 use crate::tensor::{self, Mandel, Mandel4};
 use nalgebra::Vector3;
+use std::ops::ControlFlow;
 
 /// Outcome of an onset check at the end of a bulk step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -577,40 +579,32 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         }
 
         // Onset within this step: locate margin(α) = 0 by Illinois regula falsi on [0, 1],
-        // so that the crack starts on the onset surface (no stress jump, theory D.4).
-        let (mut a_lo, mut m_lo) = (0.0, state.onset_margin.max(f64::MIN_POSITIVE));
-        let (mut a_hi, mut m_hi) = (1.0, check.margin);
-        let mut best = (full, check);
-        let mut trial_tangents = TangentStore::default();
-        let mut side = 0i8;
-        for _ in 0..ONSET_ITERATIONS {
-            if m_hi.abs() <= 1e-13 || a_hi - a_lo <= 1e-13 {
-                break;
-            }
-            let mut a = (a_lo * m_hi - a_hi * m_lo) / (m_hi - m_lo);
-            if !(a.is_finite() && a > a_lo && a < a_hi) {
-                a = 0.5 * (a_lo + a_hi);
-            }
-            let (u, c) = evaluate(a, &mut trial_tangents)?;
-            if c.margin > 0.0 {
-                a_lo = a;
-                m_lo = c.margin;
-                if side == -1 {
-                    m_hi *= 0.5;
+        // so that the crack starts on the onset surface (no stress jump, theory D.4). The state
+        // kept is the one at the end past the onset (margin ≤ 0), where the crack starts.
+        let mut best = (full, check, best_tangents);
+        let search = illinois_keeping(
+            |fraction| {
+                let mut store = TangentStore::default();
+                let (u, c) = evaluate(fraction, &mut store)?;
+                Ok::<_, MaterialError>(Some((c.margin, (u, c, store))))
+            },
+            Bracket {
+                a: 0.0,
+                ga: state.onset_margin.max(f64::MIN_POSITIVE),
+                b: 1.0,
+                gb: check.margin,
+            },
+            |r| r.gb.abs() <= 1e-13 || r.b - r.a <= 1e-13,
+            ONSET_ITERATIONS,
+            |sample, _| {
+                if sample.g <= 0.0 {
+                    best = sample.state;
                 }
-                side = -1;
-            } else {
-                a_hi = a;
-                m_hi = c.margin;
-                best = (u, c);
-                std::mem::swap(&mut best_tangents, &mut trial_tangents);
-                if side == 1 {
-                    m_lo *= 0.5;
-                }
-                side = 1;
-            }
-        }
-        let (onset_update, _) = best;
+                ControlFlow::Continue(())
+            },
+        )?;
+        let a_hi = search.bracket.b;
+        let (onset_update, _, best_tangents) = best;
         let onset_stress = self.bulk.stress(&onset_update.state);
         // n and m only now, once per crack.
         let onset_check = self.onset.check(

@@ -3,7 +3,12 @@
 
 use crate::elasticity::IsotropicElasticity;
 use crate::error::{check_range, MaterialError, ParameterError};
+use crate::solvers::golden_section;
 use nalgebra::Vector3;
+use std::convert::Infallible;
+
+/// Golden-section steps of the associated snap-back limit at most: 2h/φ⁶⁰ is below rounding.
+const GOLDEN_SECTION_STEPS: usize = 60;
 
 /// Direction of the displacement jump while decohering (theory D.2).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -216,7 +221,7 @@ pub fn snap_back_check_associated(
         let (s, c) = t.sin_cos();
         (a * c * c + bb * s * s) / (s_m * (p * c + q * s))
     };
-    // Dense sampling, then golden-section refinement around the best sample.
+    // Dense sampling, then golden-section refinement around the best sample (to rounding).
     let half_pi = std::f64::consts::FRAC_PI_2;
     let samples = 720;
     let h = half_pi / samples as f64;
@@ -229,20 +234,20 @@ pub fn snap_back_check_associated(
             best_t = t;
         }
     }
-    let (mut lo, mut hi) = ((best_t - h).max(0.0), (best_t + h).min(half_pi));
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let t1 = hi - phi * (hi - lo);
-        let t2 = lo + phi * (hi - lo);
-        if lim(t1) < lim(t2) {
-            hi = t2;
-        } else {
-            lo = t1;
-        }
-    }
-    let t = 0.5 * (lo + hi);
-    if lim(t) < best {
-        best = lim(t);
+    let (lo, hi) = ((best_t - h).max(0.0), (best_t + h).min(half_pi));
+    let section = golden_section(
+        |t| Ok::<_, Infallible>(lim(t)),
+        lo,
+        hi,
+        |s| s.b - s.a <= 4.0 * f64::EPSILON * half_pi,
+        GOLDEN_SECTION_STEPS,
+    );
+    let (t, value) = match section {
+        Ok(s) => s.lowest(),
+        Err(never) => match never {},
+    };
+    if value < best {
+        best = value;
         best_t = t;
     }
     let limit = if best_t <= 1e-9 {

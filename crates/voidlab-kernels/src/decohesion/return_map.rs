@@ -11,6 +11,7 @@ use super::softening::LinearSoftening;
 use super::traction::{effective_traction, effective_traction_gradient, Traction};
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
+use crate::solvers::bracketed_newton;
 use nalgebra::{Matrix3, Vector3};
 
 /// The cohesive law of one crack: strengths and softening after onset.
@@ -79,49 +80,10 @@ impl JumpSolution {
     }
 }
 
-/// Safeguarded Newton on a bracket `[lo, hi]` with `f(lo) > 0 ≥ f(hi)`; returns the root.
-fn bracketed_newton(
-    mut f: impl FnMut(f64) -> (f64, f64),
-    mut lo: f64,
-    mut hi: f64,
-    tolerance: f64,
-    solver: &'static str,
-) -> Result<(f64, usize), MaterialError> {
-    let mut x = lo;
-    let mut last = f64::INFINITY;
-    for it in 1..=200 {
-        let (fx, dfx) = f(x);
-        if !fx.is_finite() {
-            return Err(MaterialError::NonFinite(solver));
-        }
-        last = fx;
-        if fx.abs() <= tolerance {
-            return Ok((x, it));
-        }
-        if fx > 0.0 {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(f64::MIN_POSITIVE) {
-            return Ok((x, it));
-        }
-        let newton = x - fx / dfx;
-        x = if newton.is_finite() && newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-    }
-    Err(MaterialError::NotConverged {
-        solver,
-        iterations: 200,
-        residual: last,
-    })
-}
-
 /// Tolerance on the dimensionless decohesion residual `τ_e − g`.
 const RESIDUAL_TOLERANCE: f64 = 1e-14;
+/// Evaluations of the bracketed Newton iteration at most.
+const NEWTON_ITERATIONS: usize = 200;
 
 /// Fixed-mode (F) return: `Δ[u] = Δu m` with `Δu ≥ 0` (theory D.4, option F).
 ///
@@ -212,13 +174,15 @@ pub fn fixed_mode_return(
             iterations: 1,
         });
     }
-    let (du, iterations) = bracketed_newton(
+    let root = bracketed_newton(
         |du| (residual(du), derivative(du)),
         0.0,
         hi,
         RESIDUAL_TOLERANCE,
+        NEWTON_ITERATIONS,
         "decohesion fixed-mode return",
     )?;
+    let (du, iterations) = (root.x, root.iterations);
     let t = traction_at(du);
     let v = effective_traction_gradient(&t, normal, law.normal_strength, law.shear_strength);
     let denominator = v.dot(&w) - slope;
@@ -311,7 +275,7 @@ pub fn associated_return(
                 });
             }
         }
-        let (a, it) = bracketed_newton(
+        let root = bracketed_newton(
             |a| {
                 let s = state(a);
                 (remaining - s.6, -s.7)
@@ -319,9 +283,10 @@ pub fn associated_return(
             0.0,
             hi,
             1e-15 * remaining.max(f64::MIN_POSITIVE),
+            NEWTON_ITERATIONS,
             "decohesion associated separation",
         )?;
-        (a, it, true)
+        (root.x, root.iterations, true)
     } else {
         let residual = |a: f64| {
             let s = state(a);
@@ -347,14 +312,15 @@ pub fn associated_return(
                 });
             }
         }
-        let (a, it) = bracketed_newton(
+        let root = bracketed_newton(
             residual,
             0.0,
             hi,
             RESIDUAL_TOLERANCE,
+            NEWTON_ITERATIONS,
             "decohesion associated return",
         )?;
-        (a, it, false)
+        (root.x, root.iterations, false)
     };
     let (an, at, x, y, dx, _dy, dubar, ddubar) = state(alpha);
     let jump_increment = le * alpha * (x / tn0 * normal + at * trial.shear / (tt0 * tt0));
