@@ -10,9 +10,11 @@ use super::ledger::EnergyLedger;
 use super::mixed::{solve_step, SolverSettings, StepFailure};
 use super::path::LoadingPath;
 use super::probe::StepProbe;
+use std::convert::Infallible;
 use std::ops::ControlFlow;
 use voidlab_kernels::error::MaterialError;
 use voidlab_kernels::material::{Behaviour, CrackObservables};
+use voidlab_kernels::solvers::{illinois_keeping, Bracket};
 use voidlab_kernels::tensor::Mandel;
 
 /// The relative width in step time to which an onset is located.
@@ -424,43 +426,30 @@ fn locate_onset<B: Behaviour, P: StepProbe<B>>(
         let g = P::indicator(&s)?;
         Some((c, s, g))
     };
-    let (mut a, mut ga) = (t0, g_start);
-    let (mut b, mut gb) = (t_end, g_end);
     let mut best: Option<(Cursor<B::State>, P::Sample)> = None;
-    let mut side = 0i8;
-    for _ in 0..200 {
-        if (b - a) <= ONSET_TIME_TOLERANCE * dt {
-            break;
-        }
-        // Regula falsi point, kept strictly inside the bracket.
-        let mut t = b - gb * (b - a) / (gb - ga);
-        if !t.is_finite() || t <= a || t >= b {
-            t = 0.5 * (a + b);
-        }
-        let Some((c, s, g)) = solve_at(t, stats) else {
-            // A trial that fails to converge: fall back to bisection of the bracket.
-            b = 0.5 * (a + b);
-            continue;
-        };
-        if g > 0.0 {
-            a = t;
-            ga = g;
-            if side == -1 {
-                gb *= 0.5;
-            }
-            side = -1;
-        } else {
-            b = t;
-            gb = g;
-            best = Some((c, s));
-            if side == 1 {
-                ga *= 0.5;
-            }
-            side = 1;
-        }
+    let search = illinois_keeping(
+        |t| Ok::<_, Infallible>(solve_at(t, stats).map(|(c, s, g)| (g, (c, s)))),
+        Bracket {
+            a: t0,
+            ga: g_start,
+            b: t_end,
+            gb: g_end,
+        },
+        |r| (r.b - r.a) <= ONSET_TIME_TOLERANCE * dt,
+        200,
         // no early exit on a tiny |g|: the reported bracket is the guarantee, and Illinois
         // keeps shrinking it when g sits at rounding level
-    }
+        |sample, _| {
+            if sample.g <= 0.0 {
+                best = Some(sample.state);
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    let Bracket { a, b, .. } = match search {
+        Ok(s) => s.bracket,
+        Err(never) => match never {},
+    };
     let (c, s) = match best {
         Some(x) => x,
         None => solve_at(b, stats)
