@@ -16,7 +16,6 @@
 
 use super::parameters::JumpDirection;
 use super::return_map::{associated_return, fixed_mode_return, CohesiveLaw};
-use super::traction::Traction;
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
 use crate::tensor::{self, Mandel, Mandel4};
@@ -216,106 +215,16 @@ pub fn crack_update(
     }
     let le = effective_length;
     let n = crack.normal;
-    let m_mod = elasticity.p_wave();
     let tau_start = tensor::traction(stress, &n);
     let sigma_trial = stress + elasticity.stress(strain_increment);
     let trial = tensor::traction(&sigma_trial, &n);
-
-    let mut next = crack.clone();
-    let mut jump_free = Vector3::zeros();
-    let mut jump_dc = Vector3::zeros();
-    let mut jacobian = Matrix3::zeros();
-    let regime;
-
-    if crack.separated {
-        let (dj, jac, open) = free_jump(elasticity, &n, crack.opening(), &trial, le);
-        jump_free = dj;
-        next.jump += dj;
-        if !open {
-            next.jump -= next.opening() * n; // exactly closed, no round-off gap
-        }
-        jacobian = jac;
-        regime = if open {
-            CrackRegime::Separated
-        } else {
-            CrackRegime::SeparatedContact
-        };
+    let step = if crack.separated {
+        separated_step(elasticity, crack, &trial, le)
     } else {
-        // Contact: move the faces at zero normal traction within [0, opening + closure].
-        let w = crack.opening();
-        let tn = trial.dot(&n);
-        let dw_zero = le * tn / m_mod;
-        let dw = if tn < 0.0 && w > 0.0 {
-            dw_zero.max(-w)
-        } else if tn > 0.0 && crack.closure > 0.0 {
-            dw_zero.min(crack.closure)
-        } else {
-            0.0
-        };
-        let mut tau = trial;
-        let mut contact_regime = None;
-        if dw != 0.0 {
-            jump_free = dw * n;
-            next.closure -= dw;
-            next.jump += jump_free;
-            tau -= m_mod * dw / le * n;
-            if dw == dw_zero {
-                jacobian = le / m_mod * n * n.transpose();
-                contact_regime = Some(CrackRegime::Contact);
-            } else if dw == -w {
-                next.jump -= next.opening() * n; // exactly zero opening, no round-off gap
-                next.closure = crack.closure + w;
-                contact_regime = Some(CrackRegime::Closed);
-            }
-        } else if w <= 0.0 && tn < 0.0 {
-            contact_regime = Some(CrackRegime::Closed);
-        }
-        let solution = match crack.direction {
-            JumpDirection::FixedMode => fixed_mode_return(
-                elasticity,
-                &crack.law,
-                &n,
-                &crack.mode,
-                &tau,
-                crack.separation,
-                le,
-            )?,
-            JumpDirection::Associated => {
-                associated_return(elasticity, &crack.law, &n, &tau, crack.separation, le)?
-            }
-        };
-        if solution.jump_increment == Vector3::zeros() {
-            regime = contact_regime.unwrap_or(CrackRegime::Elastic);
-        } else {
-            jump_dc = solution.jump_increment;
-            next.jump += jump_dc;
-            next.separation = crack.separation + solution.separation_increment;
-            if solution.separated {
-                // Full separation within the step: from here the faces are free, so the
-                // whole step's jump is the free jump from the trial traction.
-                next.separated = true;
-                next.separation = crack.law.softening().full_separation();
-                next.jump -= jump_dc;
-                let (dj, jac, open) = free_jump(elasticity, &n, next.opening(), &tau, le);
-                jump_dc = dj;
-                next.jump += dj;
-                if !open {
-                    next.jump -= next.opening() * n;
-                }
-                jacobian = jac;
-                regime = if solution.forced {
-                    CrackRegime::ForcedSeparation
-                } else {
-                    CrackRegime::Separating
-                };
-            } else {
-                jacobian = solution.jacobian;
-                regime = CrackRegime::Decohering;
-            }
-        }
-    }
+        bonded_step(elasticity, crack, &trial, le)?
+    };
 
-    let total = jump_free + jump_dc;
+    let total = step.jump_free + step.jump_dc;
     // C : sym(Δ[u] ⊗ n) / L_e, without forming the 6×6 stiffness on the hot path.
     let new_stress = if total == Vector3::zeros() {
         sigma_trial
@@ -323,26 +232,158 @@ pub fn crack_update(
         sigma_trial - elasticity.stress(&tensor::sym_dyad(&total, &n)) / le
     };
     let tau_end = tensor::traction(&new_stress, &n);
-    let dissipation = 0.5 * (tau_start + tau_end).dot(&jump_dc) / le;
+    let dissipation = 0.5 * (tau_start + tau_end).dot(&step.jump_dc) / le;
     if !tensor::is_finite(&new_stress) || !dissipation.is_finite() {
         return Err(MaterialError::NonFinite("crack update"));
     }
     let tangent = tangent.then(|| {
         let b = jump_stiffness(elasticity, &n);
-        elasticity.stiffness() - b * jacobian * b.transpose() / le
+        elasticity.stiffness() - b * step.jacobian * b.transpose() / le
     });
     Ok(CrackUpdate {
         stress: new_stress,
-        crack: next,
+        crack: step.next,
         dissipation,
         tangent,
-        regime,
+        regime: step.regime,
     })
 }
 
-/// The traction of a stress on the crack plane, split into τ_n and τ_t(vec) (theory D.2).
-pub fn crack_traction(crack: &Crack, stress: &Mandel) -> Traction {
-    super::traction::decompose(stress, &crack.normal)
+/// The jump of one step: the crack after it, the jump moved at zero work (contact, free
+/// faces) and the jump grown by decohesion, `dΔ[u]/dτ_tr` and the regime.
+struct JumpStep {
+    next: Crack,
+    jump_free: Vector3<f64>,
+    jump_dc: Vector3<f64>,
+    jacobian: Matrix3<f64>,
+    regime: CrackRegime,
+}
+
+/// A separated crack: the free jump from the trial traction (see [`free_jump`]).
+fn separated_step(
+    elasticity: &IsotropicElasticity,
+    crack: &Crack,
+    trial: &Vector3<f64>,
+    le: f64,
+) -> JumpStep {
+    let n = crack.normal;
+    let mut next = crack.clone();
+    let (dj, jacobian, open) = free_jump(elasticity, &n, crack.opening(), trial, le);
+    next.jump += dj;
+    if !open {
+        next.jump -= next.opening() * n; // exactly closed, no round-off gap
+    }
+    JumpStep {
+        next,
+        jump_free: dj,
+        jump_dc: Vector3::zeros(),
+        jacobian,
+        regime: if open {
+            CrackRegime::Separated
+        } else {
+            CrackRegime::SeparatedContact
+        },
+    }
+}
+
+/// A crack that still carries traction: contact first (the faces move at zero normal
+/// traction within [0, opening + closure]), then the decohesion return map (option F or A)
+/// from the traction that leaves; a return that reaches full separation frees the whole
+/// step's jump.
+fn bonded_step(
+    elasticity: &IsotropicElasticity,
+    crack: &Crack,
+    trial: &Vector3<f64>,
+    le: f64,
+) -> Result<JumpStep, MaterialError> {
+    let n = crack.normal;
+    let m_mod = elasticity.p_wave();
+    let mut next = crack.clone();
+    let mut jump_free = Vector3::zeros();
+    let mut jacobian = Matrix3::zeros();
+    let w = crack.opening();
+    let tn = trial.dot(&n);
+    let dw_zero = le * tn / m_mod;
+    let dw = if tn < 0.0 && w > 0.0 {
+        dw_zero.max(-w)
+    } else if tn > 0.0 && crack.closure > 0.0 {
+        dw_zero.min(crack.closure)
+    } else {
+        0.0
+    };
+    let mut tau = *trial;
+    let mut contact_regime = None;
+    if dw != 0.0 {
+        jump_free = dw * n;
+        next.closure -= dw;
+        next.jump += jump_free;
+        tau -= m_mod * dw / le * n;
+        if dw == dw_zero {
+            jacobian = le / m_mod * n * n.transpose();
+            contact_regime = Some(CrackRegime::Contact);
+        } else if dw == -w {
+            next.jump -= next.opening() * n; // exactly zero opening, no round-off gap
+            next.closure = crack.closure + w;
+            contact_regime = Some(CrackRegime::Closed);
+        }
+    } else if w <= 0.0 && tn < 0.0 {
+        contact_regime = Some(CrackRegime::Closed);
+    }
+    let solution = match crack.direction {
+        JumpDirection::FixedMode => fixed_mode_return(
+            elasticity,
+            &crack.law,
+            &n,
+            &crack.mode,
+            &tau,
+            crack.separation,
+            le,
+        )?,
+        JumpDirection::Associated => {
+            associated_return(elasticity, &crack.law, &n, &tau, crack.separation, le)?
+        }
+    };
+    if solution.jump_increment == Vector3::zeros() {
+        return Ok(JumpStep {
+            next,
+            jump_free,
+            jump_dc: Vector3::zeros(),
+            jacobian,
+            regime: contact_regime.unwrap_or(CrackRegime::Elastic),
+        });
+    }
+    let mut jump_dc = solution.jump_increment;
+    next.jump += jump_dc;
+    next.separation = crack.separation + solution.separation_increment;
+    let regime = if solution.separated {
+        // Full separation within the step: from here the faces are free, so the
+        // whole step's jump is the free jump from the trial traction.
+        next.separated = true;
+        next.separation = crack.law.softening().full_separation();
+        next.jump -= jump_dc;
+        let (dj, jac, open) = free_jump(elasticity, &n, next.opening(), &tau, le);
+        jump_dc = dj;
+        next.jump += dj;
+        if !open {
+            next.jump -= next.opening() * n;
+        }
+        jacobian = jac;
+        if solution.forced {
+            CrackRegime::ForcedSeparation
+        } else {
+            CrackRegime::Separating
+        }
+    } else {
+        jacobian = solution.jacobian;
+        CrackRegime::Decohering
+    };
+    Ok(JumpStep {
+        next,
+        jump_free,
+        jump_dc,
+        jacobian,
+        regime,
+    })
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use super::softening::LinearSoftening;
 use super::traction::{effective_traction, effective_traction_gradient, Traction};
 use crate::elasticity::IsotropicElasticity;
 use crate::error::MaterialError;
-use crate::solvers::bracketed_newton;
+use crate::solvers::{bracketed_newton, ScalarRoot};
 use nalgebra::{Matrix3, Vector3};
 
 /// The cohesive law of one crack: strengths and softening after onset.
@@ -223,155 +223,239 @@ pub fn associated_return(
     effective_length: f64,
 ) -> Result<JumpSolution, MaterialError> {
     let softening = law.softening();
-    let (tn0, tt0, b, le) = (
-        law.normal_strength,
-        law.shear_strength,
-        law.mixity,
-        effective_length,
-    );
+    let le = effective_length;
     let trial = Traction::from_vector(trial_traction, normal);
     if law.effective_traction(&trial) - softening.strength(separation) <= RESIDUAL_TOLERANCE {
         return Ok(JumpSolution::elastic(trial_traction));
     }
-    let kn = elasticity.p_wave() / (tn0 * tn0);
-    let kt = elasticity.shear() / (tt0 * tt0);
-    let opening = trial.normal > 0.0;
-    let xtr = trial.normal.max(0.0) / tn0;
-    let shear_tr = trial.shear.norm();
-    let ytr = shear_tr / tt0;
-    let t_hat = if shear_tr > 0.0 {
-        trial.shear / shear_tr
+    let ray = AssociatedRay::new(elasticity, law, &trial, le);
+    let remaining = softening.full_separation() - separation;
+    let reachable = le
+        * (trial.normal.max(0.0) / elasticity.p_wave()
+            + law.mixity * ray.shear_tr / elasticity.shear());
+    let (alpha, iterations, separated) = if reachable >= remaining {
+        let root = ray.separation(remaining)?;
+        (root.x, root.iterations, true)
     } else {
-        Vector3::zeros()
+        let root = ray.decohesion(law.softening_slope, separation)?;
+        (root.x, root.iterations, false)
     };
-    // x(α), y(α), Δū(α) and their α-derivatives.
-    let state = |alpha: f64| {
-        let an = 1.0 / (1.0 + alpha * kn);
-        let at = 1.0 / (1.0 + alpha * kt);
-        let x = an * xtr;
-        let y = at * ytr;
-        let dx = -x * an * kn;
-        let dy = -y * at * kt;
+    let p = ray.at(alpha);
+    let (tn0, tt0) = (ray.tn0, ray.tt0);
+    let jump_increment = le * alpha * (p.x / tn0 * normal + p.at * trial.shear / (tt0 * tt0));
+    let traction = Traction {
+        normal: if ray.opening {
+            p.an * trial.normal
+        } else {
+            trial.normal
+        },
+        shear: p.at * trial.shear,
+    };
+    let jacobian = if separated {
+        Matrix3::zeros()
+    } else {
+        ray.jacobian(&trial, normal, alpha, &p, law.softening_slope)
+    };
+    Ok(JumpSolution {
+        jump_increment,
+        traction: traction.vector(normal),
+        separation_increment: if separated { remaining } else { p.dubar },
+        separated,
+        forced: false,
+        jacobian,
+        iterations,
+    })
+}
+
+/// The ray of the associated return: both modes relax radially with `α = 2Δλ/L_e`
+/// (see [`associated_return`]), in the normalised tractions `x = <τ_n>/τ_n0`, `y = |τ_t|/τ_t0`.
+struct AssociatedRay {
+    tn0: f64,
+    tt0: f64,
+    /// Mode-mixity parameter b.
+    b: f64,
+    le: f64,
+    /// M/τ_n0² and G/τ_t0².
+    kn: f64,
+    kt: f64,
+    /// Whether the trial traction opens the crack (τ_n,tr > 0).
+    opening: bool,
+    /// x and y of the trial traction, and |τ_t,tr| with its direction.
+    xtr: f64,
+    ytr: f64,
+    shear_tr: f64,
+    t_hat: Vector3<f64>,
+}
+
+/// One point of the [`AssociatedRay`]: the relaxation factors, x(α), y(α), Δū(α) and their
+/// α-derivatives.
+struct RayPoint {
+    an: f64,
+    at: f64,
+    x: f64,
+    y: f64,
+    dx: f64,
+    dy: f64,
+    dubar: f64,
+    ddubar: f64,
+}
+
+impl AssociatedRay {
+    fn new(elasticity: &IsotropicElasticity, law: &CohesiveLaw, trial: &Traction, le: f64) -> Self {
+        let (tn0, tt0) = (law.normal_strength, law.shear_strength);
+        let shear_tr = trial.shear.norm();
+        Self {
+            tn0,
+            tt0,
+            b: law.mixity,
+            le,
+            kn: elasticity.p_wave() / (tn0 * tn0),
+            kt: elasticity.shear() / (tt0 * tt0),
+            opening: trial.normal > 0.0,
+            xtr: trial.normal.max(0.0) / tn0,
+            ytr: shear_tr / tt0,
+            shear_tr,
+            t_hat: if shear_tr > 0.0 {
+                trial.shear / shear_tr
+            } else {
+                Vector3::zeros()
+            },
+        }
+    }
+
+    /// x(α), y(α), Δū(α) and their α-derivatives.
+    ///
+    /// ```text
+    /// x = x_tr/(1 + α k_n),   y = y_tr/(1 + α k_t),   Δū = L_e α (x/τ_n0 + b y/τ_t0)
+    /// ```
+    fn at(&self, alpha: f64) -> RayPoint {
+        let (tn0, tt0, b, le) = (self.tn0, self.tt0, self.b, self.le);
+        let an = 1.0 / (1.0 + alpha * self.kn);
+        let at = 1.0 / (1.0 + alpha * self.kt);
+        let x = an * self.xtr;
+        let y = at * self.ytr;
+        let dx = -x * an * self.kn;
+        let dy = -y * at * self.kt;
         let dubar = le * alpha * (x / tn0 + b * y / tt0);
         let ddubar = le * ((x / tn0 + b * y / tt0) + alpha * (dx / tn0 + b * dy / tt0));
-        (an, at, x, y, dx, dy, dubar, ddubar)
-    };
-    let remaining = softening.full_separation() - separation;
-    let reachable =
-        le * (trial.normal.max(0.0) / elasticity.p_wave() + b * shear_tr / elasticity.shear());
-    let alpha_scale = 1.0 / kn.max(kt);
-    let (alpha, iterations, separated) = if reachable >= remaining {
-        // Full separation: find α with Δū(α) = 1/S_m − ū (Δū increases with α).
-        let mut hi = alpha_scale;
-        let mut doublings = 0;
-        while state(hi).6 < remaining {
-            hi *= 2.0;
-            doublings += 1;
-            if doublings > 2000 {
-                return Err(MaterialError::NotConverged {
-                    solver: "decohesion associated separation bracket",
-                    iterations: doublings,
-                    residual: remaining - state(hi).6,
-                });
-            }
+        RayPoint {
+            an,
+            at,
+            x,
+            y,
+            dx,
+            dy,
+            dubar,
+            ddubar,
         }
-        let root = bracketed_newton(
+    }
+
+    /// Full separation within the solve: the α with Δū(α) = 1/S_m − ū (Δū increases with α).
+    fn separation(&self, remaining: f64) -> Result<ScalarRoot, MaterialError> {
+        let hi = self.bracket(
+            |a| remaining - self.at(a).dubar,
+            "decohesion associated separation bracket",
+        )?;
+        bracketed_newton(
             |a| {
-                let s = state(a);
-                (remaining - s.6, -s.7)
+                let s = self.at(a);
+                (remaining - s.dubar, -s.ddubar)
             },
             0.0,
             hi,
             1e-15 * remaining.max(f64::MIN_POSITIVE),
             NEWTON_ITERATIONS,
             "decohesion associated separation",
-        )?;
-        (root.x, root.iterations, true)
-    } else {
+        )
+    }
+
+    /// The return onto the shrinking surface: the root α of F(α) = τ_e(α) − (1 − S_m (ū + Δū)).
+    fn decohesion(&self, slope: f64, separation: f64) -> Result<ScalarRoot, MaterialError> {
         let residual = |a: f64| {
-            let s = state(a);
-            let te = s.2.hypot(s.3);
-            let f = te - (1.0 - law.softening_slope * (separation + s.6));
+            let s = self.at(a);
+            let te = s.x.hypot(s.y);
+            let f = te - (1.0 - slope * (separation + s.dubar));
             let dte = if te > 0.0 {
-                (s.2 * s.4 + s.3 * s.5) / te
+                (s.x * s.dx + s.y * s.dy) / te
             } else {
                 0.0
             };
-            (f, dte + law.softening_slope * s.7)
+            (f, dte + slope * s.ddubar)
         };
-        let mut hi = alpha_scale;
-        let mut doublings = 0;
-        while residual(hi).0 > 0.0 {
-            hi *= 2.0;
-            doublings += 1;
-            if doublings > 2000 {
-                return Err(MaterialError::NotConverged {
-                    solver: "decohesion associated bracket",
-                    iterations: doublings,
-                    residual: residual(hi).0,
-                });
-            }
-        }
-        let root = bracketed_newton(
+        let hi = self.bracket(|a| residual(a).0, "decohesion associated bracket")?;
+        bracketed_newton(
             residual,
             0.0,
             hi,
             RESIDUAL_TOLERANCE,
             NEWTON_ITERATIONS,
             "decohesion associated return",
-        )?;
-        (root.x, root.iterations, false)
-    };
-    let (an, at, x, y, dx, _dy, dubar, ddubar) = state(alpha);
-    let jump_increment = le * alpha * (x / tn0 * normal + at * trial.shear / (tt0 * tt0));
-    let traction = Traction {
-        normal: if opening {
-            an * trial.normal
-        } else {
-            trial.normal
-        },
-        shear: at * trial.shear,
-    };
-    let jacobian = if separated {
-        Matrix3::zeros()
-    } else {
+        )
+    }
+
+    /// The upper end of a bracket of g from `1/max(k_n, k_t)` by doubling, until g ≤ 0.
+    fn bracket(&self, g: impl Fn(f64) -> f64, solver: &'static str) -> Result<f64, MaterialError> {
+        let mut hi = 1.0 / self.kn.max(self.kt);
+        let mut doublings = 0;
+        while g(hi) > 0.0 {
+            hi *= 2.0;
+            doublings += 1;
+            if doublings > 2000 {
+                return Err(MaterialError::NotConverged {
+                    solver,
+                    iterations: doublings,
+                    residual: g(hi),
+                });
+            }
+        }
+        Ok(hi)
+    }
+
+    /// `dΔ[u]/dτ_tr` at the root α, by implicit differentiation of F(α; τ_tr) = 0:
+    ///
+    /// ```text
+    /// dΔ[u]/dτ_tr = ∂Δ[u]/∂τ_tr|_α − (∂Δ[u]/∂α) ⊗ (∂F/∂τ_tr)/(∂F/∂α)
+    /// ```
+    fn jacobian(
+        &self,
+        trial: &Traction,
+        normal: &Vector3<f64>,
+        alpha: f64,
+        p: &RayPoint,
+        slope: f64,
+    ) -> Matrix3<f64> {
+        let (tn0, tt0, b, le) = (self.tn0, self.tt0, self.b, self.le);
+        let RayPoint {
+            an, at, x, y, dx, ..
+        } = *p;
         let nn = normal * normal.transpose();
         let te = x.hypot(y);
-        let dx_dtr = if opening {
+        let dx_dtr = if self.opening {
             an / tn0 * normal
         } else {
             Vector3::zeros()
         };
-        let dy_dtr = at / tt0 * t_hat;
+        let dy_dtr = at / tt0 * self.t_hat;
         let dte_da = if te > 0.0 {
-            (x * dx + y * _dy) / te
+            (x * dx + y * p.dy) / te
         } else {
             0.0
         };
-        let df_da = dte_da + law.softening_slope * ddubar;
+        let df_da = dte_da + slope * p.ddubar;
         let df_dtr = if te > 0.0 {
             (x * dx_dtr + y * dy_dtr) / te
         } else {
             Vector3::zeros()
-        } + law.softening_slope * le * alpha * (dx_dtr / tn0 + b * dy_dtr / tt0);
+        } + slope * le * alpha * (dx_dtr / tn0 + b * dy_dtr / tt0);
         let du_dtr_fixed = le
             * alpha
-            * (if opening { an / (tn0 * tn0) } else { 0.0 } * nn
+            * (if self.opening { an / (tn0 * tn0) } else { 0.0 } * nn
                 + at / (tt0 * tt0) * (Matrix3::identity() - nn));
-        let dat = -at * at * kt;
+        let dat = -at * at * self.kt;
         let du_da = le * (x / tn0 * normal + at * trial.shear / (tt0 * tt0))
             + le * alpha * (dx / tn0 * normal + dat * trial.shear / (tt0 * tt0));
         du_dtr_fixed - du_da * (df_dtr / df_da).transpose()
-    };
-    Ok(JumpSolution {
-        jump_increment,
-        traction: traction.vector(normal),
-        separation_increment: if separated { remaining } else { dubar },
-        separated,
-        forced: false,
-        jacobian,
-        iterations,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -172,89 +172,46 @@ fn steel(q: [f64; 3]) -> Gtn {
     }
 }
 
+/// The figures theory B.5 gives for one q: onset strain, σ11 (bar), f and cone angle (deg),
+/// peak σ11 (bar) and peak strain.
+struct B5Figures {
+    q: [f64; 3],
+    onset_strain: f64,
+    onset_stress: f64,
+    onset_porosity: f64,
+    cone_angle: f64,
+    peak_stress: f64,
+    peak_strain: f64,
+}
+
 #[test]
 fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
-    // (q, reference onset strain, σ11 (bar), f, cone angle (deg), peak σ11 (bar), peak strain)
     let references = [
-        (
-            [1.5, 1.0, 2.25],
-            0.003624,
-            5945.3,
-            0.010635,
-            25.5,
-            5962.8,
-            0.0039,
-        ),
-        (
-            [1.0, 1.0, 1.0],
-            0.003959,
-            6503.5,
-            0.010646,
-            25.5,
-            6521.0,
-            0.0042,
-        ),
+        B5Figures {
+            q: [1.5, 1.0, 2.25],
+            onset_strain: 0.003624,
+            onset_stress: 5945.3,
+            onset_porosity: 0.010635,
+            cone_angle: 25.5,
+            peak_stress: 5962.8,
+            peak_strain: 0.0039,
+        },
+        B5Figures {
+            q: [1.0, 1.0, 1.0],
+            onset_strain: 0.003959,
+            onset_stress: 6503.5,
+            onset_porosity: 0.010646,
+            cone_angle: 25.5,
+            peak_stress: 6521.0,
+            peak_strain: 0.0042,
+        },
     ];
-    for (q, e_ref, s_ref, f_ref, theta_ref, peak_ref, peak_e_ref) in references {
-        let model = steel(q);
+    for r in references {
+        let model = steel(r.q);
         let (e_yield, s_yield) = model.first_yield(0.01);
-        let search_ratio = |s: &State| search(&model.tangent(s).0, &model.el).det_ratio;
-        let onset = locate(&model, 1e-6, &search_ratio);
-        // Converged in the step: a half step changes the onset by < 1e-12.
-        let fine = locate(&model, 5e-7, &search_ratio);
-        assert!(
-            (onset.strain - fine.strain).abs() < 1e-12,
-            "step: {} vs {}",
-            onset.strain,
-            fine.strain
-        );
-        // Independent closed forms (C.5 mapping, C.2 simplex maximum) give the same onset.
-        let rr = locate(&model, 1e-6, &|s: &State| {
-            model.rudnicki_rice_criterion(s).0
-        });
-        let simplex = locate(&model, 1e-6, &|s: &State| model.simplex_ratio(s));
-        assert!(
-            (onset.strain - rr.strain).abs() < 1e-11,
-            "{} vs C.5 {}",
-            onset.strain,
-            rr.strain
-        );
-        assert!(
-            (onset.strain - simplex.strain).abs() < 1e-11,
-            "{} vs C.2 {}",
-            onset.strain,
-            simplex.strain
-        );
-        // The integrated state stays on the yield surface.
-        assert!(model.yield_function(&onset.state).abs() < 1e-9);
-        // Porosity growth df = (1−f) dε_v^p integrates exactly to 1 − f = (1 − f0) exp(−ε_v^p)
-        // with ε_v^p = e − tr σ/(3K) (theory B.2), whatever the path.
-        let plastic_volume =
-            onset.strain - (onset.state[0] + 2.0 * onset.state[1]) / (3.0 * model.el.bulk());
-        let f_exact = 1.0 - 0.99 * (-plastic_volume).exp();
-        assert!(
-            (onset.state[2] - f_exact).abs() < 1e-11,
-            "f {} vs exact {f_exact}",
-            onset.state[2]
-        );
-
-        let loc: Localization = search(&model.tangent(&onset.state).0, &model.el);
+        let onset = onset_by_three_methods(&model);
+        let (loc, alpha) = onset_plane_and_mode(&model, &onset);
         let theta = loc.normal_angle_deg(&Vector3::x());
-        let (_, alpha) = model.rudnicki_rice_criterion(&onset.state);
-        let theta_rr = 0.5 * alpha.acos().to_degrees();
-        assert!(
-            (theta - theta_rr).abs() < 0.01,
-            "θ {theta} vs C.5 {theta_rr}"
-        );
-        // Axisymmetric state: compare the cone angle only; the mode is the C.2 jump direction.
-        let flow = model.flow(&onset.state);
-        let crit = rank_one_critical_modulus(&model.el, &flow.normal, &flow.normal).unwrap();
-        assert!((crit.normal.x.abs().acos().to_degrees() - theta).abs() < 0.01);
-        let a =
-            voidlab_kernels::tensor::traction(&(model.el.stiffness() * flow.normal), &loc.normal);
-        let m = (a - a.dot(&loc.normal) * loc.normal / (2.0 * (1.0 - 0.3))).normalize();
-        assert!(m.dot(&loc.mode).abs() > 1.0 - 1e-6);
-
         // Peak of σ11: D_1111 = 0, i.e. det A(e1) = 0 (theory B.5).
         let peak = locate(&model, 1e-6, &|s: &State| {
             evaluate_normal(&model.tangent(s).0, &model.el, &Vector3::x()).det_ratio
@@ -264,7 +221,8 @@ fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
         assert!(after[0] < peak.state[0] && before[0] < peak.state[0]);
 
         println!(
-            "q = {q:?}: first yield e = {e_yield:.6} σ11 = {:.2} bar; onset e = {:.9} σ11 = {:.3} bar f = {:.9} θ = {theta:.3}° α = {alpha:.4} m·n = {:.4} mode {:?}; peak e = {:.7} σ11 = {:.3} bar f = {:.7}",
+            "q = {:?}: first yield e = {e_yield:.6} σ11 = {:.2} bar; onset e = {:.9} σ11 = {:.3} bar f = {:.9} θ = {theta:.3}° α = {alpha:.4} m·n = {:.4} mode {:?}; peak e = {:.7} σ11 = {:.3} bar f = {:.7}",
+            r.q,
             s_yield[0] / BAR,
             onset.strain,
             onset.state[0] / BAR,
@@ -275,61 +233,144 @@ fn gtn_uniaxial_strain_onset_matches_rudnicki_rice_mapping() {
             peak.state[0] / BAR,
             peak.state[2],
         );
-        // The reference figures of B.5 to the digits given there.
+        check_b5_figures(&r, &onset, theta, &peak);
+        print_vertex_and_peak(&model, &peak);
+    }
+}
+
+/// The onset by the global det A search, converged in the step and equal to the independent
+/// closed forms (C.5 mapping, C.2 simplex maximum), on the yield surface and with the exact
+/// porosity of theory B.2.
+fn onset_by_three_methods(model: &Gtn) -> Onset {
+    let search_ratio = |s: &State| search(&model.tangent(s).0, &model.el).det_ratio;
+    let onset = locate(model, 1e-6, &search_ratio);
+    // Converged in the step: a half step changes the onset by < 1e-12.
+    let fine = locate(model, 5e-7, &search_ratio);
+    assert!(
+        (onset.strain - fine.strain).abs() < 1e-12,
+        "step: {} vs {}",
+        onset.strain,
+        fine.strain
+    );
+    // Independent closed forms (C.5 mapping, C.2 simplex maximum) give the same onset.
+    let rr = locate(model, 1e-6, &|s: &State| model.rudnicki_rice_criterion(s).0);
+    let simplex = locate(model, 1e-6, &|s: &State| model.simplex_ratio(s));
+    assert!(
+        (onset.strain - rr.strain).abs() < 1e-11,
+        "{} vs C.5 {}",
+        onset.strain,
+        rr.strain
+    );
+    assert!(
+        (onset.strain - simplex.strain).abs() < 1e-11,
+        "{} vs C.2 {}",
+        onset.strain,
+        simplex.strain
+    );
+    // The integrated state stays on the yield surface.
+    assert!(model.yield_function(&onset.state).abs() < 1e-9);
+    // Porosity growth df = (1−f) dε_v^p integrates exactly to 1 − f = (1 − f0) exp(−ε_v^p)
+    // with ε_v^p = e − tr σ/(3K) (theory B.2), whatever the path.
+    let plastic_volume =
+        onset.strain - (onset.state[0] + 2.0 * onset.state[1]) / (3.0 * model.el.bulk());
+    let f_exact = 1.0 - 0.99 * (-plastic_volume).exp();
+    assert!(
+        (onset.state[2] - f_exact).abs() < 1e-11,
+        "f {} vs exact {f_exact}",
+        onset.state[2]
+    );
+    onset
+}
+
+/// The critical plane at the onset: its cone angle equals the C.5 mapping's and the C.2
+/// maximum's, and its mode is the C.2 jump direction. Returns the search and C.5's α.
+fn onset_plane_and_mode(model: &Gtn, onset: &Onset) -> (Localization, f64) {
+    let loc: Localization = search(&model.tangent(&onset.state).0, &model.el);
+    let theta = loc.normal_angle_deg(&Vector3::x());
+    let (_, alpha) = model.rudnicki_rice_criterion(&onset.state);
+    let theta_rr = 0.5 * alpha.acos().to_degrees();
+    assert!(
+        (theta - theta_rr).abs() < 0.01,
+        "θ {theta} vs C.5 {theta_rr}"
+    );
+    // Axisymmetric state: compare the cone angle only; the mode is the C.2 jump direction.
+    let flow = model.flow(&onset.state);
+    let crit = rank_one_critical_modulus(&model.el, &flow.normal, &flow.normal).unwrap();
+    assert!((crit.normal.x.abs().acos().to_degrees() - theta).abs() < 0.01);
+    let a = voidlab_kernels::tensor::traction(&(model.el.stiffness() * flow.normal), &loc.normal);
+    let m = (a - a.dot(&loc.normal) * loc.normal / (2.0 * (1.0 - 0.3))).normalize();
+    assert!(m.dot(&loc.mode).abs() > 1.0 - 1e-6);
+    (loc, alpha)
+}
+
+/// The reference figures of B.5 to the digits given there.
+fn check_b5_figures(r: &B5Figures, onset: &Onset, theta: f64, peak: &Onset) {
+    assert!(
+        (onset.strain - r.onset_strain).abs() < 1e-6,
+        "onset strain {} vs {}",
+        onset.strain,
+        r.onset_strain
+    );
+    assert!(
+        (onset.state[0] / BAR - r.onset_stress).abs() < 0.1,
+        "σ11 {} vs {}",
+        onset.state[0] / BAR,
+        r.onset_stress
+    );
+    assert!(
+        (onset.state[2] - r.onset_porosity).abs() < 1e-6,
+        "f {} vs {}",
+        onset.state[2],
+        r.onset_porosity
+    );
+    assert!(
+        (theta - r.cone_angle).abs() < 0.05,
+        "θ {theta} vs {}",
+        r.cone_angle
+    );
+    // The peak figures of B.5 are given as "≈ 0.0039", "≈ 0.0109" and to 5 digits in σ11.
+    assert!(
+        (peak.strain - r.peak_strain).abs() < 5e-5,
+        "peak strain {}",
+        peak.strain
+    );
+    if r.q[0] == 1.5 {
         assert!(
-            (onset.strain - e_ref).abs() < 1e-6,
-            "onset strain {} vs {e_ref}",
-            onset.strain
-        );
-        assert!(
-            (onset.state[0] / BAR - s_ref).abs() < 0.1,
-            "σ11 {} vs {s_ref}",
-            onset.state[0] / BAR
-        );
-        assert!(
-            (onset.state[2] - f_ref).abs() < 1e-6,
-            "f {} vs {f_ref}",
-            onset.state[2]
-        );
-        assert!((theta - theta_ref).abs() < 0.05, "θ {theta} vs {theta_ref}");
-        // The peak figures of B.5 are given as "≈ 0.0039", "≈ 0.0109" and to 5 digits in σ11.
-        assert!(
-            (peak.strain - peak_e_ref).abs() < 5e-5,
-            "peak strain {}",
-            peak.strain
-        );
-        if q[0] == 1.5 {
-            assert!(
-                (peak.state[2] - 0.0109).abs() < 5e-5,
-                "peak f {}",
-                peak.state[2]
-            );
-        }
-        assert!(
-            (peak.state[0] / BAR - peak_ref).abs() < 5e-5 * peak_ref,
-            "peak {} vs {peak_ref}",
-            peak.state[0] / BAR
-        );
-        let (_, alpha_peak) = model.rudnicki_rice_criterion(&peak.state);
-        let at_peak = search(&model.tangent(&peak.state).0, &model.el);
-        let vertex = locate(&model, 1e-6, &|s: &State| {
-            1.0 - model.rudnicki_rice_criterion(s).1
-        });
-        let at_vertex = search(&model.tangent(&vertex.state).0, &model.el);
-        println!(
-            "  α = 1 at e = {:.6} (σ11 = {:.2} bar, f = {:.6}): search θ = {:.3}°, m·n = {:.6}",
-            vertex.strain,
-            vertex.state[0] / BAR,
-            vertex.state[2],
-            at_vertex.normal_angle_deg(&Vector3::x()),
-            at_vertex.opening_fraction()
-        );
-        println!(
-            "  at peak: α = {alpha_peak:.4}, min ratio {:.3e} at θ = {:.3}°, ratio(e1) = {:.1e}, m·n = {:.4}",
-            at_peak.det_ratio,
-            at_peak.normal_angle_deg(&Vector3::x()),
-            evaluate_normal(&model.tangent(&peak.state).0, &model.el, &Vector3::x()).det_ratio,
-            at_peak.opening_fraction()
+            (peak.state[2] - 0.0109).abs() < 5e-5,
+            "peak f {}",
+            peak.state[2]
         );
     }
+    assert!(
+        (peak.state[0] / BAR - r.peak_stress).abs() < 5e-5 * r.peak_stress,
+        "peak {} vs {}",
+        peak.state[0] / BAR,
+        r.peak_stress
+    );
+}
+
+/// Prints where the C.5 orientation parameter reaches the vertex α = 1, and the analysis at
+/// the peak.
+fn print_vertex_and_peak(model: &Gtn, peak: &Onset) {
+    let (_, alpha_peak) = model.rudnicki_rice_criterion(&peak.state);
+    let at_peak = search(&model.tangent(&peak.state).0, &model.el);
+    let vertex = locate(model, 1e-6, &|s: &State| {
+        1.0 - model.rudnicki_rice_criterion(s).1
+    });
+    let at_vertex = search(&model.tangent(&vertex.state).0, &model.el);
+    println!(
+        "  α = 1 at e = {:.6} (σ11 = {:.2} bar, f = {:.6}): search θ = {:.3}°, m·n = {:.6}",
+        vertex.strain,
+        vertex.state[0] / BAR,
+        vertex.state[2],
+        at_vertex.normal_angle_deg(&Vector3::x()),
+        at_vertex.opening_fraction()
+    );
+    println!(
+        "  at peak: α = {alpha_peak:.4}, min ratio {:.3e} at θ = {:.3}°, ratio(e1) = {:.1e}, m·n = {:.4}",
+        at_peak.det_ratio,
+        at_peak.normal_angle_deg(&Vector3::x()),
+        evaluate_normal(&model.tangent(&peak.state).0, &model.el, &Vector3::x()).det_ratio,
+        at_peak.opening_fraction()
+    );
 }
