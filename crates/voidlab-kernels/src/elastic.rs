@@ -10,6 +10,27 @@ use crate::material::{AsIncrement, Behaviour, Tangents, Update};
 use crate::tensor::Mandel;
 
 /// Linear elastic behaviour; its state is the stress alone.
+///
+/// # Examples
+/// Uniaxial strain ε11: σ11 = (λ + 2G) ε11 and σ22 = σ33 = λ ε11 (Hooke's law), with no
+/// dissipation and the tangent C.
+/// ```
+/// use voidlab_kernels::elastic::Elastic;
+/// use voidlab_kernels::elasticity::IsotropicElasticity;
+/// use voidlab_kernels::material::{Behaviour, Tangents};
+/// use voidlab_kernels::tensor::{from_components, Mandel4};
+///
+/// let c = IsotropicElasticity::new(200e9, 0.25).unwrap();
+/// let law = Elastic::new(c);
+/// let mut d = Mandel4::zeros();
+/// let strain = from_components([1e-3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+/// let up = law.update(&law.initial_state(), &strain, Tangents::consistent(&mut d)).unwrap();
+/// let (lambda, g) = (c.lame(), c.shear());
+/// assert!((up.state[0] - (lambda + 2.0 * g) * 1e-3).abs() < 1e-3);
+/// assert!((up.state[1] - lambda * 1e-3).abs() < 1e-3);
+/// assert_eq!(up.plastic_dissipation, 0.0);
+/// assert_eq!(d, c.stiffness());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Elastic {
     /// Elastic constants.

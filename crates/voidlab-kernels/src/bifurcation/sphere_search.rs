@@ -176,6 +176,29 @@ fn refine(form: &DeterminantForm, start: &Vector3<f64>) -> (Vector3<f64>, f64, u
 /// Works for non-symmetric tangents. A tangent with a non-finite entry gives a NaN ratio.
 /// Cost: `FIBONACCI_POINTS` sample evaluations plus a few Newton iterations per candidate
 /// (typically ~230 evaluations in total, against 32,400 for a 1° latitude–longitude grid).
+///
+/// # Examples
+/// The elastic tangent is strongly elliptic (ratio 1 on every normal). An isotropic tangent
+/// D = λ' 1⊗1 + 2μ' I whose P-wave modulus λ' + 2μ' vanishes has A(n) = (λ' + μ') n⊗n + μ' 1,
+/// so det A(n) = μ'² (λ' + 2μ') = 0 on every normal, with the opening mode m = n.
+/// ```
+/// use voidlab_kernels::bifurcation::search;
+/// use voidlab_kernels::elasticity::IsotropicElasticity;
+/// use voidlab_kernels::tensor::Mandel4;
+///
+/// let c = IsotropicElasticity::new(200e9, 0.3).unwrap();
+/// assert!((search(&c.stiffness(), &c).det_ratio - 1.0).abs() < 1e-12);
+/// let mu = c.shear();
+/// let mut d = Mandel4::identity() * (2.0 * mu);
+/// for i in 0..3 {
+///     for j in 0..3 {
+///         d[(i, j)] -= 2.0 * mu;
+///     }
+/// }
+/// let onset = search(&d, &c);
+/// assert!(onset.det_ratio.abs() < 1e-12);
+/// assert!(onset.opening_fraction() > 1.0 - 1e-9);
+/// ```
 pub fn search(tangent: &Mandel4, elasticity: &IsotropicElasticity) -> Localization {
     if !is_finite(tangent) {
         return Localization::undefined(0);

@@ -291,6 +291,44 @@ impl OnsetCriterion for BifurcationOnset {
 /// for both `consistent` and `continuum` requests (for option F it equals the rate form at the
 /// end state; for option A it tends to it as the step goes to zero).
 /// `plastic_dissipation` is the bulk's (0 after onset); `decohesion_dissipation` is the crack's.
+///
+/// # Examples
+/// Mode I on an elastic bulk with a crack prescribed normal to e1, pulled in uniaxial strain
+/// until the faces separate: the stress never exceeds τ_n0, ends at zero, and the dissipation
+/// per unit volume is G_I / L_e (the whole fracture energy of the crack, theory D.3).
+/// ```
+/// use nalgebra::Vector3;
+/// use voidlab_kernels::decohesion::{
+///     Decohering, DecohesionParameters, JumpDirection, PrescribedOnset,
+/// };
+/// use voidlab_kernels::elastic::Elastic;
+/// use voidlab_kernels::elasticity::IsotropicElasticity;
+/// use voidlab_kernels::material::{Behaviour, Tangents};
+/// use voidlab_kernels::tensor::from_components;
+///
+/// let bulk = Elastic::new(IsotropicElasticity::new(200e9, 0.3).unwrap());
+/// let law = DecohesionParameters {
+///     normal_strength: 500e6,
+///     shear_strength: 500e6,
+///     opening_energy: 1e3,
+///     shear_energy: 1e3,
+///     effective_length: 1e-3,
+///     jump_direction: JumpDirection::FixedMode,
+/// };
+/// let onset = PrescribedOnset { normal: Vector3::x() };
+/// let point = Decohering::new(bulk, law, onset).unwrap();
+/// let (mut state, mut dissipated, mut peak) = (point.initial_state(), 0.0, 0.0_f64);
+/// let step = from_components([2e-6, 0.0, 0.0, 0.0, 0.0, 0.0]);
+/// for _ in 0..3000 {
+///     let up = point.update(&state, &step, Tangents::NONE).unwrap();
+///     dissipated += up.decohesion_dissipation;
+///     state = up.state;
+///     peak = peak.max(point.stress(&state)[0]);
+/// }
+/// assert!(peak <= 500e6 * (1.0 + 1e-12));
+/// assert_eq!(point.stress(&state)[0], 0.0);
+/// assert!((dissipated - 1e3 / 1e-3).abs() < 1e-9 * 1e6);
+/// ```
 #[derive(Debug, Clone)]
 pub struct Decohering<B: Behaviour, O: OnsetCriterion> {
     /// The bulk behaviour before onset.

@@ -206,6 +206,29 @@ impl FromParameters for ChuNeedleman {
 /// ```text
 /// Φ = (q/σ_y)² + 2 q1 f* cosh(3 q2 σ_m/(2σ_y)) − 1 − q3 f*² ≤ 0      (theory A.2)
 /// ```
+///
+/// # Examples
+/// A hydrostatic stretch far past yield: the voids grow, the point dissipates, and the end
+/// state lies on the yield surface Φ = 2 q1 f cosh(3 q2 σ_m/(2σ_0)) − 1 − q3 f² = 0 (Gurson's
+/// model without hardening; q = 0 under pure dilatation).
+/// ```
+/// use voidlab_kernels::elasticity::IsotropicElasticity;
+/// use voidlab_kernels::gtn::{Gtn, GtnParameters};
+/// use voidlab_kernels::material::{Behaviour, Tangents};
+/// use voidlab_kernels::tensor::{from_components, Mandel4};
+///
+/// let (s0, f0) = (207e6, 0.01);
+/// let p = GtnParameters::gurson(IsotropicElasticity::new(207e9, 0.3).unwrap(), s0, f0);
+/// let gtn: Gtn = Gtn::new(p).unwrap();
+/// let mut d = Mandel4::zeros();
+/// let stretch = from_components([0.01, 0.01, 0.01, 0.0, 0.0, 0.0]);
+/// let up = gtn.update(&gtn.initial_state(), &stretch, Tangents::consistent(&mut d)).unwrap();
+/// let f = gtn.porosity(&up.state);
+/// let sm = gtn.stress(&up.state).fixed_rows::<3>(0).sum() / 3.0;
+/// let phi = 2.0 * f * (1.5 * sm / s0).cosh() - 1.0 - f * f;
+/// assert!(f > f0 && up.plastic_dissipation > 0.0);
+/// assert!(phi.abs() < 1e-9);
+/// ```
 #[derive(Debug, Clone, Copy)]
 pub struct Gtn<H = NoHardening, C = NoCoalescence, N = NoNucleation> {
     pub(crate) params: GtnParameters,

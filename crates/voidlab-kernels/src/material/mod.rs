@@ -415,7 +415,10 @@ mod tests {
         let mut d = Mandel4::zeros();
         store.copy_to(&mut Tangents::continuum(&mut d));
         assert_eq!(d, Mandel4::zeros());
-        // the update that carries no tangent is small
-        assert!(std::mem::size_of::<Update<[f64; 14]>>() <= 128);
+        // the update carries no tangent: the state and one number per dissipation channel
+        assert_eq!(
+            std::mem::size_of::<Update<[f64; 14]>>(),
+            (14 + 3) * std::mem::size_of::<f64>()
+        );
     }
 }
