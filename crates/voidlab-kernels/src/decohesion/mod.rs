@@ -27,5 +27,5 @@ pub use parameters::{
     snap_back_check, snap_back_check_associated, DecohesionParameters, JumpDirection,
 };
 pub use return_map::{associated_return, fixed_mode_return, CohesiveLaw, JumpSolution};
-pub use softening::{CohesiveResponse, LinearSoftening, NeedlemanCubic};
+pub use softening::LinearSoftening;
 pub use traction::{decompose, effective_traction, effective_traction_gradient, Traction};

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 /// How long a run goes on before its bar appears.
 const SHOW_AFTER: Duration = Duration::from_secs(1);
 
-/// A progress bar on stderr that appears after [`SHOW_AFTER`] if stderr is a terminal.
+/// A progress bar on stderr that appears after `SHOW_AFTER` if stderr is a terminal.
 /// It may be shared between threads (map points run in parallel).
 #[derive(Debug)]
 pub struct Progress {

@@ -449,8 +449,8 @@ const STREAM_QUEUE_BLOCKS: usize = 8;
 
 /// A CSV file written on another thread while a run computes, from blocks of rows.
 ///
-/// The queue between the two is bounded ([`STREAM_QUEUE_BLOCKS`] blocks of
-/// [`STREAM_BLOCK_ROWS`] rows), so memory does not grow with the rows streamed. The file is
+/// The queue between the two is bounded (`STREAM_QUEUE_BLOCKS` blocks of
+/// `STREAM_BLOCK_ROWS` rows), so memory does not grow with the rows streamed. The file is
 /// written into the run's staging folder (see [`StagedDir`]), which makes it atomic.
 #[derive(Debug)]
 pub struct CsvStream {
