@@ -79,7 +79,6 @@ impl NeedlemanCubic {
     }
 }
 
-
 #[test]
 fn needleman_cubic_works() {
     let law = NeedlemanCubic {
@@ -101,9 +100,8 @@ fn needleman_cubic_works() {
     }
     // ∫_0^{0.99δ} K1 (1 − u/δ)² u du = K1 δ² [x²/2 − 2x³/3 + x⁴/4]_0^{0.99}
     let x: f64 = 0.99;
-    let exact = law.initial_stiffness()
-        * 9e-12
-        * (x * x / 2.0 - 2.0 * x.powi(3) / 3.0 + x.powi(4) / 4.0);
+    let exact =
+        law.initial_stiffness() * 9e-12 * (x * x / 2.0 - 2.0 * x.powi(3) / 3.0 + x.powi(4) / 4.0);
     assert!((work - exact).abs() < 1e-8 * exact, "{work} {exact}");
     assert!((exact - law.fracture_energy()).abs() < 1e-5 * law.fracture_energy());
     for (dn, u) in [(0.0, 1.3e-6), (0.5, 0.7e-6), (0.5, -1e-9)] {
