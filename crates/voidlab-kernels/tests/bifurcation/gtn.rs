@@ -166,8 +166,8 @@ fn locate(model: &Gtn, h: f64, indicator: &dyn Fn(&State) -> f64) -> Onset {
 
 fn steel(q: [f64; 3]) -> Gtn {
     Gtn {
-        el: IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        sy: 2.07e8,
+        el: crate::common::steel_elasticity(),
+        sy: crate::common::YIELD_STRESS,
         q,
     }
 }

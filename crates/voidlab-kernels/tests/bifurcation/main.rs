@@ -2,6 +2,8 @@
 //!
 //! Each module opens with its goal and its reference.
 
+#[path = "../common/mod.rs"]
+mod common;
 mod cost;
 mod gtn;
 mod gtn_kernel;

@@ -17,14 +17,11 @@ use voidlab_kernels::decohesion::{
     Decohering, DecohesionParameters, JumpDirection, PrescribedOnset,
 };
 use voidlab_kernels::elastic::Elastic;
-use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::material::{Behaviour, Tangents};
 use voidlab_kernels::tensor::{self, Mandel};
 
 /// Steel of the theory examples (E = 207 GPa, ν = 0.3).
-fn steel() -> IsotropicElasticity {
-    IsotropicElasticity::new(207e9, 0.3).unwrap()
-}
+use crate::common::steel_elasticity as steel;
 
 /// Theory D.5 example in SI: τ_n0 = 5000 bar, G_I = 25 bar·cm (S_m = 100/cm), L_e = 1 cm.
 fn parameters(le: f64) -> DecohesionParameters {

@@ -13,21 +13,13 @@ use nalgebra::Vector3;
 use voidlab_kernels::decohesion::{
     BifurcationOnset, Decohering, DecohesionParameters, JumpDirection,
 };
-use voidlab_kernels::elasticity::IsotropicElasticity;
-use voidlab_kernels::gtn::{Gtn, GtnParameters, NoCoalescence, NoHardening, NoNucleation};
+use voidlab_kernels::gtn::{Gtn, NoCoalescence, NoHardening, NoNucleation};
 use voidlab_kernels::material::{Behaviour, Tangents};
 use voidlab_kernels::tensor::{self, Mandel};
 
 type Bulk = Gtn<NoHardening, NoCoalescence, NoNucleation>;
 
-fn steel() -> GtnParameters {
-    GtnParameters {
-        q1: 1.5,
-        q2: 1.0,
-        q3: 2.25,
-        ..GtnParameters::gurson(IsotropicElasticity::new(207e9, 0.3).unwrap(), 207e6, 0.01)
-    }
-}
+use crate::common::steel_tvergaard as steel;
 
 const G_I: f64 = 5e3;
 const L_E: f64 = 1e-3;

@@ -2,6 +2,8 @@
 //!
 //! Each module opens with its goal and its reference.
 
+#[path = "../common/mod.rs"]
+mod common;
 mod energy;
 mod gtn;
 mod path;

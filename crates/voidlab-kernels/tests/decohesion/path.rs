@@ -13,16 +13,13 @@ use voidlab_kernels::decohesion::{
     Decohering, DecoheringState, DecohesionParameters, JumpDirection, PrescribedOnset,
 };
 use voidlab_kernels::elastic::Elastic;
-use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::error::MaterialError;
 use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab_kernels::tensor::{self, Mandel, Mandel4};
 
 type Point = Decohering<Elastic, PrescribedOnset>;
 
-fn steel() -> IsotropicElasticity {
-    IsotropicElasticity::new(207e9, 0.3).unwrap()
-}
+use crate::common::steel_elasticity as steel;
 
 /// Theory D.5 example (τ_n0 = 5000 bar, S_m = 100/cm, G_I = 25 bar·cm) on the plane `normal`.
 fn point(le: f64, direction: JumpDirection, normal: Vector3<f64>) -> Point {

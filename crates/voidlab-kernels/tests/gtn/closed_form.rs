@@ -5,7 +5,6 @@
 //! ODE and the quoted numbers), f0 = 0 ≡ J2 radial return and frame invariance (B.7).
 //! References: theory B.1–B.4, B.7; Gurson (1977) hollow sphere; Aravas (1987).
 
-use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::gtn::closed_form::*;
 use voidlab_kernels::gtn::*;
 use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore, Tangents};
@@ -13,17 +12,7 @@ use voidlab_kernels::tensor::{self, Mandel};
 
 const BAR: f64 = 1e5;
 
-fn steel(q: [f64; 3]) -> GtnParameters {
-    let mut p = GtnParameters::gurson(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        0.01,
-    );
-    p.q1 = q[0];
-    p.q2 = q[1];
-    p.q3 = q[2];
-    p
-}
+use crate::common::steel_gtn as steel;
 
 type Plain = Gtn<NoHardening, NoCoalescence, NoNucleation>;
 

@@ -15,13 +15,7 @@ use voidlab_kernels::material::{
 };
 use voidlab_kernels::tensor::{self, Mandel, Mandel4};
 
-fn steel() -> GtnParameters {
-    GtnParameters::tvergaard(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        0.01,
-    )
-}
+use crate::common::steel_tvergaard as steel;
 
 fn all_effects() -> GtnParameters {
     let mut p = steel();

@@ -3,6 +3,8 @@
 //! Each module opens with its goal and its reference.
 
 mod closed_form;
+#[path = "../common/mod.rs"]
+mod common;
 mod hard_cases;
 mod mfront;
 mod properties;

@@ -4,18 +4,11 @@
 //! the continuum tangent (theory A.7) equals the consistent tangent of a tiny step.
 //! Reference: theory A.6 "[V-num: FD error 1e-8 ...]", A.7 check, B.7 "Tangent".
 
-use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::gtn::*;
 use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore, Tangents};
 use voidlab_kernels::tensor::{self, Mandel, Mandel4};
 
-fn steel() -> GtnParameters {
-    GtnParameters::tvergaard(
-        IsotropicElasticity::new(2.07e11, 0.3).unwrap(),
-        2.07e8,
-        0.01,
-    )
-}
+use crate::common::steel_tvergaard as steel;
 
 fn eps(c: [f64; 6]) -> Mandel {
     tensor::from_components(c)

@@ -23,10 +23,7 @@ tolerance = 1e-9
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("voidlab-bad-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::scratch("bad", name)
 }
 
 /// Runs `voidlab run` on `text`; returns (exit code, stderr, whether summary.json exists).

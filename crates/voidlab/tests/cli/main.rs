@@ -3,5 +3,7 @@
 //! Each module opens with its goal and its reference.
 
 mod bad_input;
+#[path = "../common/mod.rs"]
+mod common;
 mod cost;
 mod verdicts;

@@ -17,18 +17,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("voidlab-verdicts-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::voidlab;
 
-fn voidlab(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voidlab"))
-        .args(args)
-        .output()
-        .unwrap()
+fn scratch(name: &str) -> PathBuf {
+    crate::common::scratch("verdicts", name)
 }
 
 /// Writes `text` as a case in `d` and runs it into `d/out`.
