@@ -397,6 +397,73 @@ impl<B: Behaviour, O: OnsetCriterion> Decohering<B, O> {
         }
     }
 
+    /// The bulk's update over `fraction` of the increment, and the onset screen at its end.
+    fn bulk_piece(
+        &self,
+        state: &DecoheringState<B::State>,
+        increment: &Increment,
+        fraction: f64,
+        request: TangentRequest,
+        store: &mut TangentStore,
+    ) -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
+        let u = self.bulk.update(
+            &state.bulk,
+            &Increment::new(
+                fraction * increment.strain,
+                increment.time,
+                fraction * increment.dt,
+            ),
+            store.slots(request),
+        )?;
+        let stress = self.bulk.stress(&u.state);
+        let check = self.onset.screen(
+            self.bulk.elasticity(),
+            &self.parameters,
+            &stress,
+            store.consistent.as_ref(),
+            store.continuum.as_ref(),
+        )?;
+        Ok((u, check))
+    }
+
+    /// Locates an onset inside the step: margin(α) = 0 by Illinois regula falsi on [0, 1], so
+    /// that the crack starts on the onset surface (no stress jump, theory D.4). Returns the
+    /// bulk update to the end of the bracket past the onset (margin ≤ 0), where the crack
+    /// starts, its tangents and that fraction α.
+    fn onset_in_step(
+        &self,
+        state: &DecoheringState<B::State>,
+        increment: &Increment,
+        request: TangentRequest,
+        full: (Update<B::State>, OnsetScreen, TangentStore),
+    ) -> Result<(Update<B::State>, TangentStore, f64), MaterialError> {
+        let end_margin = full.1.margin;
+        let mut best = full;
+        let search = illinois_keeping(
+            |fraction| {
+                let mut store = TangentStore::default();
+                let (u, c) = self.bulk_piece(state, increment, fraction, request, &mut store)?;
+                Ok::<_, MaterialError>(Some((c.margin, (u, c, store))))
+            },
+            Bracket {
+                a: 0.0,
+                ga: state.onset_margin.max(f64::MIN_POSITIVE),
+                b: 1.0,
+                gb: end_margin,
+            },
+            |r| r.gb.abs() <= 1e-13 || r.b - r.a <= 1e-13,
+            ONSET_ITERATIONS,
+            |sample, _| {
+                if sample.g <= 0.0 {
+                    best = sample.state;
+                }
+                ControlFlow::Continue(())
+            },
+        )?;
+        let (onset_update, _, tangents) = best;
+        Ok((onset_update, tangents, search.bracket.b))
+    }
+
     /// The cohesive law of a crack starting at `stress` on `normal` (theory D.3, D.4).
     ///
     /// ```text
@@ -592,30 +659,9 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         // The bulk tangents the caller or the criterion needs, in local storage: the onset
         // screen reads them before we know whether they are the caller's answer.
         let bulk_request = self.bulk_request(request);
-        let evaluate = |fraction: f64,
-                        store: &mut TangentStore|
-         -> Result<(Update<B::State>, OnsetScreen), MaterialError> {
-            let u = self.bulk.update(
-                &state.bulk,
-                &Increment::new(
-                    fraction * strain_increment,
-                    increment.time,
-                    fraction * increment.dt,
-                ),
-                store.slots(bulk_request),
-            )?;
-            let stress = self.bulk.stress(&u.state);
-            let check = self.onset.screen(
-                elasticity,
-                &self.parameters,
-                &stress,
-                store.consistent.as_ref(),
-                store.continuum.as_ref(),
-            )?;
-            Ok((u, check))
-        };
         let mut best_tangents = TangentStore::default();
-        let (full, check) = evaluate(1.0, &mut best_tangents)?;
+        let (full, check) =
+            self.bulk_piece(state, &increment, 1.0, bulk_request, &mut best_tangents)?;
         if check.margin > 0.0 {
             best_tangents.copy_to(&mut tangents);
             let stress = self.bulk.stress(&full.state);
@@ -634,33 +680,12 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
             });
         }
 
-        // Onset within this step: locate margin(α) = 0 by Illinois regula falsi on [0, 1],
-        // so that the crack starts on the onset surface (no stress jump, theory D.4). The state
-        // kept is the one at the end past the onset (margin ≤ 0), where the crack starts.
-        let mut best = (full, check, best_tangents);
-        let search = illinois_keeping(
-            |fraction| {
-                let mut store = TangentStore::default();
-                let (u, c) = evaluate(fraction, &mut store)?;
-                Ok::<_, MaterialError>(Some((c.margin, (u, c, store))))
-            },
-            Bracket {
-                a: 0.0,
-                ga: state.onset_margin.max(f64::MIN_POSITIVE),
-                b: 1.0,
-                gb: check.margin,
-            },
-            |r| r.gb.abs() <= 1e-13 || r.b - r.a <= 1e-13,
-            ONSET_ITERATIONS,
-            |sample, _| {
-                if sample.g <= 0.0 {
-                    best = sample.state;
-                }
-                ControlFlow::Continue(())
-            },
+        let (onset_update, best_tangents, a_hi) = self.onset_in_step(
+            state,
+            &increment,
+            bulk_request,
+            (full, check, best_tangents),
         )?;
-        let a_hi = search.bracket.b;
-        let (onset_update, _, best_tangents) = best;
         let onset_stress = self.bulk.stress(&onset_update.state);
         // n and m only now, once per crack.
         let onset_check = self.onset.check(
