@@ -1,6 +1,6 @@
 //! The `voidlab` command line: `run`, `verify`, `cost`, `compare`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -87,137 +87,148 @@ fn main() -> ExitCode {
             case,
             out,
             time_limit,
-        } => {
-            let options = RunOptions { time_limit };
-            match app::run_case(&case, out.as_deref(), &options) {
-                Ok(o) => {
-                    let dir = out.unwrap_or_else(|| app::default_out_dir(&case));
-                    for c in &o.checks {
-                        let num = |v: f64| {
-                            if v.is_finite() {
-                                format!("{v:.6e}")
-                            } else {
-                                format!("{v}")
-                            }
-                        };
-                        println!(
-                            "{:<4}  {}  (value {}, reference {}, error {} <= {:.1e}){}",
-                            if c.pass { "PASS" } else { "FAIL" },
-                            c.name,
-                            num(c.value),
-                            num(c.reference),
-                            num(c.error),
-                            c.tolerance,
-                            if c.pass || c.note.is_empty() {
-                                String::new()
-                            } else {
-                                format!(": {}", c.note)
-                            }
-                        );
-                    }
-                    match &o.status {
-                        app::RunStatus::Incomplete { reason, .. } => {
-                            eprintln!("error: the run is incomplete: {reason}")
-                        }
-                        app::RunStatus::MaterialFailure => {
-                            println!("the material point failed; the run ended there (summary.json `failure`)")
-                        }
-                        app::RunStatus::Complete => {}
-                    }
-                    println!("results in {}", dir.display());
-                    o.exit_code()
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    EXIT_BAD_INPUT
-                }
-            }
-        }
+        } => run(&case, out, RunOptions { time_limit }),
         Command::Verify {
             dir,
             out,
             junit,
             time_limit,
-        } => {
-            let dir = dir.unwrap_or_else(|| PathBuf::from("cases"));
-            let options = RunOptions { time_limit };
-            match app::verify::verify(&dir, &out, &options) {
-                Ok(cases) => {
-                    print!("{}", app::verify::format_table(&cases));
-                    if let Some(path) = &junit {
-                        if let Err(e) = voidlab::report::atomic_write(
-                            path,
-                            app::verify::junit_xml(&cases).as_bytes(),
-                        ) {
-                            eprintln!("error: {e}");
-                            return ExitCode::from(EXIT_BAD_INPUT as u8);
-                        }
-                    }
-                    app::verify::exit_code(&cases)
-                }
-                Err(e) => {
-                    eprintln!("error: cannot read {}: {e}", dir.display());
-                    EXIT_BAD_INPUT
-                }
-            }
-        }
+        } => verify(
+            &dir.unwrap_or_else(|| PathBuf::from("cases")),
+            &out,
+            junit.as_deref(),
+            RunOptions { time_limit },
+        ),
         Command::Compare {
             old,
             new,
             tolerance,
-        } => match app::compare::compare(&old, &new, tolerance) {
-            Ok(c) => {
-                print!("{}", app::compare::format(&c, tolerance));
-                if c.identical() {
-                    app::EXIT_PASS
-                } else {
-                    app::EXIT_CHECK_FAILED
-                }
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                EXIT_BAD_INPUT
-            }
-        },
-        Command::Cost { case, out } => {
-            let dir = out.unwrap_or_else(|| app::cost::default_out_dir(&case));
-            match app::cost::run(&case, &dir) {
-                Ok((study, code)) => {
-                    println!(
-                        "{:>14}  {:>14}  {:>12}  status",
-                        study.resolution_name, "wall_seconds", "error"
-                    );
-                    for r in &study.rungs {
-                        println!(
-                            "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
-                            r.resolution,
-                            r.wall_seconds,
-                            r.error,
-                            r.status(),
-                            r.failure
-                                .as_ref()
-                                .map(|f| format!(": {f}"))
-                                .unwrap_or_default()
-                        );
-                    }
-                    match study.order {
-                        Some(p) => println!(
-                            "observed convergence order: {p:.3} (error against {})",
-                            study.reference
-                        ),
-                        None => println!(
-                            "observed convergence order: not measurable (errors at round-off)"
-                        ),
-                    }
-                    println!("results in {}", dir.display());
-                    code
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    EXIT_BAD_INPUT
-                }
-            }
-        }
+        } => compare(&old, &new, tolerance),
+        Command::Cost { case, out } => cost(&case, out),
     };
     ExitCode::from(code as u8)
+}
+
+/// A number of a check line: six digits, or `NaN`/`inf` as they are.
+fn check_number(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `voidlab run`: one line per check, the run's status, and where the results are.
+fn run(case: &Path, out: Option<PathBuf>, options: RunOptions) -> i32 {
+    let o = match app::run_case(case, out.as_deref(), &options) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    let dir = out.unwrap_or_else(|| app::default_out_dir(case));
+    for c in &o.checks {
+        println!(
+            "{:<4}  {}  (value {}, reference {}, error {} <= {:.1e}){}",
+            if c.pass { "PASS" } else { "FAIL" },
+            c.name,
+            check_number(c.value),
+            check_number(c.reference),
+            check_number(c.error),
+            c.tolerance,
+            if c.pass || c.note.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", c.note)
+            }
+        );
+    }
+    match &o.status {
+        app::RunStatus::Incomplete { reason, .. } => {
+            eprintln!("error: the run is incomplete: {reason}")
+        }
+        app::RunStatus::MaterialFailure => {
+            println!("the material point failed; the run ended there (summary.json `failure`)")
+        }
+        app::RunStatus::Complete => {}
+    }
+    println!("results in {}", dir.display());
+    o.exit_code()
+}
+
+/// `voidlab verify`: the pass/fail table of every case, and the JUnit report if asked for.
+fn verify(dir: &Path, out: &Path, junit: Option<&Path>, options: RunOptions) -> i32 {
+    let cases = match app::verify::verify(dir, out, &options) {
+        Ok(cases) => cases,
+        Err(e) => {
+            eprintln!("error: cannot read {}: {e}", dir.display());
+            return EXIT_BAD_INPUT;
+        }
+    };
+    print!("{}", app::verify::format_table(&cases));
+    if let Some(path) = junit {
+        let xml = app::verify::junit_xml(&cases);
+        if let Err(e) = voidlab::report::atomic_write(path, xml.as_bytes()) {
+            eprintln!("error: {e}");
+            return EXIT_BAD_INPUT;
+        }
+    }
+    app::verify::exit_code(&cases)
+}
+
+/// `voidlab compare`: the differences between two result trees.
+fn compare(old: &Path, new: &Path, tolerance: f64) -> i32 {
+    match app::compare::compare(old, new, tolerance) {
+        Ok(c) => {
+            print!("{}", app::compare::format(&c, tolerance));
+            if c.identical() {
+                app::EXIT_PASS
+            } else {
+                app::EXIT_CHECK_FAILED
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            EXIT_BAD_INPUT
+        }
+    }
+}
+
+/// `voidlab cost`: one line per rung and the observed order.
+fn cost(case: &Path, out: Option<PathBuf>) -> i32 {
+    let dir = out.unwrap_or_else(|| app::cost::default_out_dir(case));
+    let (study, code) = match app::cost::run(case, &dir) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    println!(
+        "{:>14}  {:>14}  {:>12}  status",
+        study.resolution_name, "wall_seconds", "error"
+    );
+    for r in &study.rungs {
+        println!(
+            "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
+            r.resolution,
+            r.wall_seconds,
+            r.error,
+            r.status(),
+            r.failure
+                .as_ref()
+                .map(|f| format!(": {f}"))
+                .unwrap_or_default()
+        );
+    }
+    match study.order {
+        Some(p) => println!(
+            "observed convergence order: {p:.3} (error against {})",
+            study.reference
+        ),
+        None => println!("observed convergence order: not measurable (errors at round-off)"),
+    }
+    println!("results in {}", dir.display());
+    code
 }
