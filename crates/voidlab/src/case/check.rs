@@ -255,6 +255,91 @@ impl CheckConfig {
         .at_line(check_line(text, i, Some(k)))
     }
 
+    /// Where the check reads its quantity (`at`).
+    fn at_point(&self, err: &dyn Fn(&str, String) -> CaseError) -> Result<At, CaseError> {
+        Ok(match &self.at {
+            None => At::End,
+            Some(AtConfig::Time(t)) if t.is_finite() => At::Time(*t),
+            Some(AtConfig::Time(t)) => return Err(err("at", format!("{t} is not a finite time"))),
+            Some(AtConfig::Named(s)) => match s.as_str() {
+                "end" => At::End,
+                "max" => At::Max,
+                "min" => At::Min,
+                "onset" => At::Onset,
+                other => {
+                    return Err(err("at", format!("\"{other}\" is not allowed; use a time, \"end\", \"max\", \"min\" or \"onset\"")))
+                }
+            },
+        })
+    }
+
+    /// A `csv` reference: the file found beside the case (read once per cache), its columns
+    /// and scale validated.
+    fn table_reference(
+        &self,
+        file: &Path,
+        cache: &mut TableCache,
+        err: &dyn Fn(&str, String) -> CaseError,
+    ) -> Result<Reference, CaseError> {
+        let name = self.csv.as_deref().unwrap_or_default();
+        let path = resolve_file(file, name).ok_or_else(|| {
+            err("csv", format!("reference file \"{name}\" not found (looked beside the case file, in its parent folders and the working directory)"))
+        })?;
+        let rows = match cache.get(&path) {
+            Some(rows) => rows.clone(),
+            None => {
+                let rows = read_table(&path)
+                    .map_err(|e| err("csv", format!("cannot read {}: {e}", path.display())))?;
+                cache.insert(path.clone(), rows.clone());
+                rows
+            }
+        };
+        let width = rows.iter().map(Vec::len).min().unwrap_or(0);
+        let x_column = self.x_column.unwrap_or(1);
+        let y_column = self.y_column.ok_or_else(|| {
+            err(
+                "y_column",
+                "missing; required with `csv` (1-based column index)".into(),
+            )
+        })?;
+        for (k, c) in [("x_column", x_column), ("y_column", y_column)] {
+            if c == 0 || c > width {
+                return Err(err(
+                    k,
+                    format!(
+                        "{c} is outside the allowed range [1, {width}] (columns of {})",
+                        path.display()
+                    ),
+                ));
+            }
+        }
+        let y_scale = self.y_scale.unwrap_or(1.0);
+        if !y_scale.is_finite() || y_scale == 0.0 {
+            return Err(err("y_scale", "must be finite and nonzero".into()));
+        }
+        if let Some(m) = self.x_max {
+            if !m.is_finite() {
+                return Err(err("x_max", format!("{m} is not finite")));
+            }
+        }
+        let y = y_column - 1;
+        if self.relative.unwrap_or(true) && rows.iter().all(|r| r[y] == 0.0) {
+            return Err(err(
+                "y_column",
+                format!("every value of column {y_column} of {} is 0, so a relative error is undefined; set `relative = false`", path.display()),
+            ));
+        }
+        Ok(Reference::Table {
+            path,
+            rows,
+            x_column: x_column - 1,
+            y_column: y_column - 1,
+            x: self.x.clone().unwrap_or_else(|| "time".into()),
+            x_max: self.x_max,
+            y_scale,
+        })
+    }
+
     /// [`CheckConfig::build`] with a cache, so that checks sharing a reference file read it once.
     pub fn build_with(
         &self,
@@ -271,20 +356,7 @@ impl CheckConfig {
                 format!("{} is outside the allowed range [0, inf)", self.tolerance),
             ));
         }
-        let at = match &self.at {
-            None => At::End,
-            Some(AtConfig::Time(t)) if t.is_finite() => At::Time(*t),
-            Some(AtConfig::Time(t)) => return Err(err("at", format!("{t} is not a finite time"))),
-            Some(AtConfig::Named(s)) => match s.as_str() {
-                "end" => At::End,
-                "max" => At::Max,
-                "min" => At::Min,
-                "onset" => At::Onset,
-                other => {
-                    return Err(err("at", format!("\"{other}\" is not allowed; use a time, \"end\", \"max\", \"min\" or \"onset\"")))
-                }
-            },
-        };
+        let at = self.at_point(&err)?;
         let given = [
             self.value.is_some(),
             self.formula.is_some(),
@@ -328,63 +400,7 @@ impl CheckConfig {
             }
             Reference::Formula(f.clone())
         } else {
-            let name = self.csv.as_deref().unwrap_or_default();
-            let path = resolve_file(file, name).ok_or_else(|| {
-                err("csv", format!("reference file \"{name}\" not found (looked beside the case file, in its parent folders and the working directory)"))
-            })?;
-            let rows = match cache.get(&path) {
-                Some(rows) => rows.clone(),
-                None => {
-                    let rows = read_table(&path)
-                        .map_err(|e| err("csv", format!("cannot read {}: {e}", path.display())))?;
-                    cache.insert(path.clone(), rows.clone());
-                    rows
-                }
-            };
-            let width = rows.iter().map(Vec::len).min().unwrap_or(0);
-            let x_column = self.x_column.unwrap_or(1);
-            let y_column = self.y_column.ok_or_else(|| {
-                err(
-                    "y_column",
-                    "missing; required with `csv` (1-based column index)".into(),
-                )
-            })?;
-            for (k, c) in [("x_column", x_column), ("y_column", y_column)] {
-                if c == 0 || c > width {
-                    return Err(err(
-                        k,
-                        format!(
-                            "{c} is outside the allowed range [1, {width}] (columns of {})",
-                            path.display()
-                        ),
-                    ));
-                }
-            }
-            let y_scale = self.y_scale.unwrap_or(1.0);
-            if !y_scale.is_finite() || y_scale == 0.0 {
-                return Err(err("y_scale", "must be finite and nonzero".into()));
-            }
-            if let Some(m) = self.x_max {
-                if !m.is_finite() {
-                    return Err(err("x_max", format!("{m} is not finite")));
-                }
-            }
-            let y = y_column - 1;
-            if self.relative.unwrap_or(true) && rows.iter().all(|r| r[y] == 0.0) {
-                return Err(err(
-                    "y_column",
-                    format!("every value of column {y_column} of {} is 0, so a relative error is undefined; set `relative = false`", path.display()),
-                ));
-            }
-            Reference::Table {
-                path,
-                rows,
-                x_column: x_column - 1,
-                y_column: y_column - 1,
-                x: self.x.clone().unwrap_or_else(|| "time".into()),
-                x_max: self.x_max,
-                y_scale,
-            }
+            self.table_reference(file, cache, &err)?
         };
         Ok(Check {
             name: self.name.clone(),
