@@ -586,69 +586,7 @@ pub fn validate_checks(
             ));
         };
         c.kind = kind;
-        if let Some(allowed) = quantities.allowed_at {
-            if cfg.at.is_some() && !allowed.contains(&at_name(c.at).as_str()) {
-                return Err(err(
-                    "at",
-                    format!(
-                        "\"{}\" is not allowed for this kind of case; allowed: {}{}",
-                        at_name(c.at),
-                        allowed.join(", "),
-                        if allowed.is_empty() {
-                            "none (leave `at` out)"
-                        } else {
-                            ""
-                        }
-                    ),
-                ));
-            }
-        }
-        match c.at {
-            At::Max | At::Min if kind != QuantityKind::Column => {
-                return Err(err(
-                    "at",
-                    format!(
-                        "`at = \"{}\"` needs a history column; \"{}\" is one of the {}",
-                        at_name(c.at),
-                        c.quantity,
-                        kind.describe()
-                    ),
-                ))
-            }
-            At::Onset if !quantities.onset => {
-                return Err(err(
-                    "at",
-                    "\"onset\" needs a located onset, which this case does not compute (add [bifurcation])".into(),
-                ))
-            }
-            At::Time(t) => match quantities.time {
-                None => {
-                    return Err(err(
-                        "at",
-                        "a time is not allowed: this kind of case has no time axis".into(),
-                    ))
-                }
-                Some((t0, t1)) => {
-                    let slack = 1e-9 * (t1 - t0).abs();
-                    if t < t0 - slack || t > t1 + slack {
-                        return Err(err(
-                            "at",
-                            format!("{t} is outside the path; allowed range [{t0}, {t1}]"),
-                        ));
-                    }
-                }
-            },
-            _ => {}
-        }
-        if kind == QuantityKind::OnsetOnly && c.at != At::Onset {
-            return Err(err(
-                "at",
-                format!(
-                    "\"{}\" exists only at the onset; set `at = \"onset\"`",
-                    c.quantity
-                ),
-            ));
-        }
+        validate_at(c, cfg.at.is_some(), kind, quantities, &err)?;
         if c.level.is_some() && kind != QuantityKind::LevelField {
             return Err(err(
                 "level",
@@ -659,33 +597,119 @@ pub fn validate_checks(
                 ),
             ));
         }
-        match &c.reference {
-            Reference::Table { x, .. } => {
-                if kind != QuantityKind::Column {
-                    return Err(err(
-                        "csv",
-                        format!(
-                            "a CSV reference compares a history column; \"{}\" is one of the {}",
-                            c.quantity,
-                            kind.describe()
-                        ),
-                    ));
-                }
-                if quantities.kind_of(x) != Some(QuantityKind::Column) {
-                    return Err(err(
-                        "x",
-                        format!(
-                            "\"{x}\" is not a history column; valid names are {}",
-                            quantities.listing()
-                        ),
-                    ));
-                }
-            }
-            Reference::Formula(f) => {
-                formula_supports(f, &c.quantity).map_err(|m| err("formula", m))?;
-            }
-            Reference::Value(_) => {}
+        validate_reference(c, kind, quantities, formula_supports, &err)?;
+    }
+    Ok(())
+}
+
+/// The `at` of a check against what its quantity and the case allow.
+fn validate_at(
+    c: &Check,
+    at_given: bool,
+    kind: QuantityKind,
+    quantities: &Quantities,
+    err: &dyn Fn(&str, String) -> CaseError,
+) -> Result<(), CaseError> {
+    if let Some(allowed) = quantities.allowed_at {
+        if at_given && !allowed.contains(&at_name(c.at).as_str()) {
+            return Err(err(
+                "at",
+                format!(
+                    "\"{}\" is not allowed for this kind of case; allowed: {}{}",
+                    at_name(c.at),
+                    allowed.join(", "),
+                    if allowed.is_empty() {
+                        "none (leave `at` out)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
         }
+    }
+    match c.at {
+        At::Max | At::Min if kind != QuantityKind::Column => {
+            return Err(err(
+                "at",
+                format!(
+                    "`at = \"{}\"` needs a history column; \"{}\" is one of the {}",
+                    at_name(c.at),
+                    c.quantity,
+                    kind.describe()
+                ),
+            ))
+        }
+        At::Onset if !quantities.onset => return Err(err(
+            "at",
+            "\"onset\" needs a located onset, which this case does not compute (add [bifurcation])"
+                .into(),
+        )),
+        At::Time(t) => match quantities.time {
+            None => {
+                return Err(err(
+                    "at",
+                    "a time is not allowed: this kind of case has no time axis".into(),
+                ))
+            }
+            Some((t0, t1)) => {
+                let slack = 1e-9 * (t1 - t0).abs();
+                if t < t0 - slack || t > t1 + slack {
+                    return Err(err(
+                        "at",
+                        format!("{t} is outside the path; allowed range [{t0}, {t1}]"),
+                    ));
+                }
+            }
+        },
+        _ => {}
+    }
+    if kind == QuantityKind::OnsetOnly && c.at != At::Onset {
+        return Err(err(
+            "at",
+            format!(
+                "\"{}\" exists only at the onset; set `at = \"onset\"`",
+                c.quantity
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The reference of a check against its quantity: a CSV compares a history column over a
+/// history column, a formula must give the quantity.
+fn validate_reference(
+    c: &Check,
+    kind: QuantityKind,
+    quantities: &Quantities,
+    formula_supports: &dyn Fn(&str, &str) -> Result<(), String>,
+    err: &dyn Fn(&str, String) -> CaseError,
+) -> Result<(), CaseError> {
+    match &c.reference {
+        Reference::Table { x, .. } => {
+            if kind != QuantityKind::Column {
+                return Err(err(
+                    "csv",
+                    format!(
+                        "a CSV reference compares a history column; \"{}\" is one of the {}",
+                        c.quantity,
+                        kind.describe()
+                    ),
+                ));
+            }
+            if quantities.kind_of(x) != Some(QuantityKind::Column) {
+                return Err(err(
+                    "x",
+                    format!(
+                        "\"{x}\" is not a history column; valid names are {}",
+                        quantities.listing()
+                    ),
+                ));
+            }
+        }
+        Reference::Formula(f) => {
+            formula_supports(f, &c.quantity).map_err(|m| err("formula", m))?;
+        }
+        Reference::Value(_) => {}
     }
     Ok(())
 }
