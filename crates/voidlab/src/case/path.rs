@@ -63,45 +63,9 @@ impl PathConfig {
         ]
     }
 
-    /// Validates the table and builds the driver's path.
-    pub fn build(&self, file: &Path) -> Result<LoadingPath, CaseError> {
+    /// The strain or stress control of each component given as a list (`e11`, `s22`, ...).
+    fn component_controls(&self, file: &Path, n: usize) -> Result<[Option<Control>; 6], CaseError> {
         let key = |k: &str| format!("path.{k}");
-        let n = self.times.len();
-        if n < 2 {
-            return Err(CaseError::key(
-                file,
-                key("times"),
-                format!("needs at least 2 knots, found {n}"),
-            ));
-        }
-        for (i, w) in self.times.windows(2).enumerate() {
-            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
-                return Err(CaseError::key(
-                    file,
-                    key("times"),
-                    format!("must be finite and strictly increasing; entry {} ({}) does not exceed entry {} ({})", i + 1, w[1], i, w[0]),
-                ));
-            }
-        }
-        if self.steps.len() != n - 1 {
-            return Err(CaseError::key(
-                file,
-                key("steps"),
-                format!(
-                    "has {} entries but `times` has {} knots, so it needs {} (one per segment)",
-                    self.steps.len(),
-                    n,
-                    n - 1
-                ),
-            ));
-        }
-        if let Some(i) = self.steps.iter().position(|&s| s == 0 || s > 100_000_000) {
-            return Err(CaseError::key(
-                file,
-                key("steps"),
-                format!("entry {i} is {}; allowed range [1, 1e8]", self.steps[i]),
-            ));
-        }
         let mut controls: [Option<Control>; 6] = Default::default();
         for (slot, name) in COMPONENT_NAMES.iter().enumerate() {
             for (prefix, values) in [("e", self.strains()[slot]), ("s", self.stresses()[slot])] {
@@ -135,6 +99,15 @@ impl PathConfig {
                 });
             }
         }
+        Ok(controls)
+    }
+
+    /// The `[[path.ratio]]` controls, each of a component no list controls.
+    fn ratio_controls(
+        &self,
+        file: &Path,
+        controls: &mut [Option<Control>; 6],
+    ) -> Result<(), CaseError> {
         for (i, r) in self.ratio.iter().enumerate() {
             let k = |f: &str| format!("path.ratio[{i}].{f}");
             let slot = stress_slot(&r.component).ok_or_else(|| {
@@ -179,6 +152,50 @@ impl PathConfig {
                 factor: r.factor,
             });
         }
+        Ok(())
+    }
+
+    /// Validates the table and builds the driver's path.
+    pub fn build(&self, file: &Path) -> Result<LoadingPath, CaseError> {
+        let key = |k: &str| format!("path.{k}");
+        let n = self.times.len();
+        if n < 2 {
+            return Err(CaseError::key(
+                file,
+                key("times"),
+                format!("needs at least 2 knots, found {n}"),
+            ));
+        }
+        for (i, w) in self.times.windows(2).enumerate() {
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
+                return Err(CaseError::key(
+                    file,
+                    key("times"),
+                    format!("must be finite and strictly increasing; entry {} ({}) does not exceed entry {} ({})", i + 1, w[1], i, w[0]),
+                ));
+            }
+        }
+        if self.steps.len() != n - 1 {
+            return Err(CaseError::key(
+                file,
+                key("steps"),
+                format!(
+                    "has {} entries but `times` has {} knots, so it needs {} (one per segment)",
+                    self.steps.len(),
+                    n,
+                    n - 1
+                ),
+            ));
+        }
+        if let Some(i) = self.steps.iter().position(|&s| s == 0 || s > 100_000_000) {
+            return Err(CaseError::key(
+                file,
+                key("steps"),
+                format!("entry {i} is {}; allowed range [1, 1e8]", self.steps[i]),
+            ));
+        }
+        let mut controls = self.component_controls(file, n)?;
+        self.ratio_controls(file, &mut controls)?;
         for (i, c) in controls.iter().enumerate() {
             if let Some(Control::Ratio { of, .. }) = c {
                 if matches!(controls[*of], Some(Control::Ratio { .. })) {
