@@ -145,8 +145,19 @@ fn wrong(name: &str, quantity: &str) -> String {
 pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> Result<f64, String> {
     match name {
         "elastic_stress" => stress_quantity(&spec.elasticity().stress(&strain_of(row)?), quantity),
+        n if n.starts_with("gtn_") || n.starts_with("von_mises_") => {
+            gtn_formula(gtn_of(spec)?, name, quantity, row)
+        }
+        n if n.starts_with("decohesion_") => decohesion_formula(spec, name, quantity, row),
+        n if n.starts_with("elastic_") => flyer_plate_formula(spec, name, row),
+        other => Err(format!("unknown formula {other}")),
+    }
+}
+
+/// The GTN closed forms of theory B (and von Mises, f = 0).
+fn gtn_formula(p: &GtnParameters, name: &str, quantity: &str, row: &Row) -> Result<f64, String> {
+    match name {
         "gtn_hydrostatic_limit" => {
-            let p = gtn_of(spec)?;
             let fs = effective_porosity(p, p.porosity);
             Ok(closed_form::hydrostatic_limit_stress(
                 p.yield_stress,
@@ -157,7 +168,6 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
             ))
         }
         "gtn_hydrostatic_path" => {
-            let p = gtn_of(spec)?;
             let ev = get(row, "e11")? + get(row, "e22")? + get(row, "e33")?;
             let h = closed_form::hydrostatic_path(p, ev).map_err(|e| e.to_string())?;
             match quantity {
@@ -168,7 +178,6 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
             }
         }
         "gtn_pure_shear_plateau" => {
-            let p = gtn_of(spec)?;
             let fs = effective_porosity(p, get(row, "porosity")?);
             Ok(closed_form::pure_shear_plateau(
                 p.yield_stress,
@@ -177,19 +186,16 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
                 fs,
             ))
         }
-        "gtn_uniaxial_stress_yield" => {
-            let p = gtn_of(spec)?;
-            Ok(closed_form::uniaxial_stress_yield(
-                p.yield_stress,
-                p.q1,
-                p.q2,
-                p.q3,
-                effective_porosity(p, p.porosity),
-            ))
-        }
+        "gtn_uniaxial_stress_yield" => Ok(closed_form::uniaxial_stress_yield(
+            p.yield_stress,
+            p.q1,
+            p.q2,
+            p.q3,
+            effective_porosity(p, p.porosity),
+        )),
         "gtn_uniaxial_stress" => {
             // With coalescence f* = f up to f_c, so the ODE without it holds until f reaches f_c.
-            let mut p = *gtn_of(spec)?;
+            let mut p = *p;
             let critical = p.coalescence.take().map(|c| c.critical_porosity);
             let e11 = get(row, "e11")?;
             let (s, f) =
@@ -206,7 +212,6 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
             }
         }
         "von_mises_uniaxial_stress" => {
-            let p = gtn_of(spec)?;
             if p.porosity != 0.0 || p.nucleation.is_some() {
                 return Err("needs porosity = 0 and no nucleation (von Mises)".into());
             }
@@ -219,6 +224,18 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
             };
             Ok(s)
         }
+        other => Err(format!("unknown formula {other}")),
+    }
+}
+
+/// The decohesion closed forms of theory D (a crack in an elastic bulk).
+fn decohesion_formula(
+    spec: &MaterialSpec,
+    name: &str,
+    quantity: &str,
+    row: &Row,
+) -> Result<f64, String> {
+    match name {
         "decohesion_opening_energy" | "decohesion_shear_energy" => {
             let d = spec.decohesion.ok_or("needs [decohesion]")?;
             Ok(if name == "decohesion_opening_energy" {
@@ -251,6 +268,13 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
                 q => Err(wrong(name, q)),
             }
         }
+        other => Err(format!("unknown formula {other}")),
+    }
+}
+
+/// The elastic flyer-plate closed forms of theory E.1 (the row holds the scene).
+fn flyer_plate_formula(spec: &MaterialSpec, name: &str, row: &Row) -> Result<f64, String> {
+    match name {
         "elastic_arrival_time" => Ok(get(row, "target_thickness")? / wave_speed(spec, row)?),
         "elastic_interface_gap" => {
             let c = wave_speed(spec, row)?;
