@@ -19,6 +19,14 @@ use serde_json::Value;
 /// JSON keys that hold timings, not results.
 pub const TIMING_KEYS: [&str; 2] = ["wall_seconds", "compute_seconds"];
 
+/// Whether a JSON key holds a timing: one of [`TIMING_KEYS`], or a study scalar derived from
+/// one (`finest_change_wall_seconds`, `coarsest_over_finest_wall_seconds`, ...).
+pub fn is_timing_key(key: &str) -> bool {
+    TIMING_KEYS
+        .iter()
+        .any(|t| key == *t || key.ends_with(&format!("_{t}")))
+}
+
 /// The largest difference found in one file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
@@ -160,7 +168,7 @@ fn compare_json(a: &Value, b: &Value, path: &str, t: &mut Tally<'_>) {
         (Value::Object(x), Value::Object(y)) => {
             let keys: BTreeSet<&String> = x.keys().chain(y.keys()).collect();
             for k in keys {
-                if TIMING_KEYS.contains(&k.as_str()) {
+                if is_timing_key(k) {
                     continue;
                 }
                 let p = format!("{path}.{k}");
@@ -295,7 +303,7 @@ mod tests {
             std::fs::write(dir.join("case/h.csv"), format!("time,s11\n0.0,{x}\n")).unwrap();
             std::fs::write(
                 dir.join("case/summary.json"),
-                format!("{{\"wall_seconds\": {t}, \"v\": [1, 2.5]}}"),
+                format!("{{\"wall_seconds\": {t}, \"study\": {{\"finest_change_wall_seconds\": {t}}}, \"v\": [1, 2.5]}}"),
             )
             .unwrap();
         }
@@ -306,10 +314,16 @@ mod tests {
         assert_eq!(c.differences.len(), 1);
         assert!(format(&c, 1e-15).contains("row 1, column 1"));
         std::fs::write(b.join("case/extra.csv"), "x\n1\n").unwrap();
-        std::fs::write(b.join("case/summary.json"), "{\"v\": [1, 3]}").unwrap();
+        std::fs::write(
+            b.join("case/summary.json"),
+            "{\"study\": {\"finest_change_wall_seconds\": 9}, \"v\": [1, 3]}",
+        )
+        .unwrap();
         let c = compare(&a, &b, 1e-12).unwrap();
         assert_eq!(c.only_new, vec![PathBuf::from("case/extra.csv")]);
         assert_eq!(c.differences[0].place, ".v[1]");
         let _ = std::fs::remove_dir_all(&d);
+        assert!(is_timing_key("coarsest_over_finest_wall_seconds"));
+        assert!(!is_timing_key("wall_seconds_total") && !is_timing_key("seconds"));
     }
 }
