@@ -17,8 +17,10 @@
 //! The plastic strain in STATEV is rotated by DROT (`ε_p ← R ε_p Rᵀ`) before the increment;
 //! the stress is rotated by the host. RPL, DDSDDT, DRPLDE and DRPLDT (thermal coupling) are
 //! not written. PNEWDT is left alone on success, set to 0.25 when the input is bad (PROPS,
-//! NSTATV, NTENS, STATEV; one message on stderr) and to 0.5 when the return map fails;
-//! either way nothing else is written. Nothing unwinds across the C boundary: a panic is
+//! NSTATV, NTENS, STATEV, DSTRAN; one message on stderr) and to 0.5 when the kernel's update
+//! returns an error (its return map does not converge or has no root, or STRESS is not
+//! finite); either way nothing else is written. The CMNAME length is never read, so a host
+//! that passes only the 37 arguments (MOOSE) is served as well. Nothing unwinds across the C boundary: a panic is
 //! caught and treated as bad input.
 
 use std::os::raw::c_char;

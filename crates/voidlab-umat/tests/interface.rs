@@ -478,3 +478,22 @@ fn call_vumat(
     );
     out
 }
+
+/// When the kernel's update returns an error (here: a stress the host diverged to), the
+/// UMAT asks for a smaller increment (PNEWDT = 0.5) and writes nothing else.
+#[test]
+fn kernel_error_halves_the_increment() {
+    let mut p = UmatPoint::new(6, 9);
+    p.call(&STEEL, &[1e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    p.stress[1] = f64::NAN;
+    p.ddsdde.iter_mut().for_each(|d| *d = 3.0);
+    let before = p.clone();
+    p.call(&STEEL, &[1e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(p.pnewdt, 0.5);
+    assert_eq!(p.statev, before.statev);
+    assert_eq!(p.ddsdde, before.ddsdde);
+    assert_eq!(
+        (p.stress[0], p.sse, p.spd),
+        (before.stress[0], before.sse, before.spd)
+    );
+}
