@@ -57,14 +57,17 @@ impl Status {
     /// # Errors
     /// A code other than 0, 1 or 2.
     pub fn from_code(code: f64) -> Result<Self, InputError> {
-        match code {
-            c if c == 0.0 => Ok(Status::Uninitialised),
-            c if c == 1.0 => Ok(Status::Active),
-            c if c == 2.0 => Ok(Status::Failed),
-            _ => Err(InputError(format!(
+        if code == 0.0 {
+            Ok(Status::Uninitialised)
+        } else if code == 1.0 {
+            Ok(Status::Active)
+        } else if code == 2.0 {
+            Ok(Status::Failed)
+        } else {
+            Err(InputError(format!(
                 "STATEV(9) (status) = {code} is not one of 0 (not yet initialised), \
                  1 (active), 2 (failed)"
-            ))),
+            )))
         }
     }
 }

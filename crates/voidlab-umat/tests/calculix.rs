@@ -181,15 +181,10 @@ fn calculix_single_element_matches_kernel() {
                 );
             }
             let ccx_stress = [s[0], s[1], s[2], s[5], s[4], s[3]];
-            for c in 0..6 {
-                let err = (ccx_stress[c] - r.stress[c]).abs() / scale;
+            for (c, (a, b)) in ccx_stress.iter().zip(&r.stress).enumerate() {
+                let err = (a - b).abs() / scale;
                 worst = worst.max(err);
-                assert!(
-                    err <= 1e-6,
-                    "increment {k}, component {c}: {} vs {}",
-                    ccx_stress[c],
-                    r.stress[c]
-                );
+                assert!(err <= 1e-6, "increment {k}, component {c}: {a} vs {b}");
             }
             let ef = (v[0] - r.porosity).abs() / r.porosity;
             assert!(
