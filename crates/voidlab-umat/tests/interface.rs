@@ -497,3 +497,23 @@ fn kernel_error_halves_the_increment() {
         (before.stress[0], before.sse, before.spd)
     );
 }
+
+/// The Fortran convention's hidden CMNAME length is accepted and never read: any value gives
+/// the same result.
+#[test]
+fn cmname_length_is_not_read() {
+    let d = umat_increment(&[0.01, 0.0, 0.0, 0.0, 0.0, 0.002]);
+    let results: Vec<Vec<f64>> = [80usize, 0, 1 << 40]
+        .iter()
+        .map(|&len| {
+            let mut p = UmatPoint::new(6, 9);
+            p.cmname_len = len;
+            p.call(&STEEL, &d);
+            assert_eq!(p.pnewdt, 1.0);
+            p.stress
+        })
+        .collect();
+    assert!(results[0][0] > 0.0);
+    assert_eq!(results[0], results[1]);
+    assert_eq!(results[0], results[2]);
+}

@@ -98,6 +98,8 @@ pub struct UmatPoint {
     pub scd: f64,
     pub pnewdt: f64,
     pub time: [f64; 2],
+    /// The hidden CMNAME length passed after the last argument (the Fortran convention).
+    pub cmname_len: usize,
 }
 
 impl UmatPoint {
@@ -114,10 +116,13 @@ impl UmatPoint {
             scd: 0.0,
             pnewdt: 1.0,
             time: [0.0, 0.0],
+            cmname_len: 80,
         }
     }
 
-    /// One call of `f` with the increment `dstran` (engineering shears, UMAT order).
+    /// One call of `f` with the increment `dstran` (engineering shears, UMAT order), made as
+    /// gfortran calls `SUBROUTINE UMAT`: every argument by reference, CMNAME an 80-character
+    /// blank-padded buffer, its length by value after the last argument.
     pub fn call_with(&mut self, f: UmatFn, props: &[f64], dstran: &[f64], ndi: i32, nshr: i32) {
         let mut cmname = [b' ' as c_char; 80];
         for (c, b) in cmname.iter_mut().zip(b"VOIDLAB_GTN") {
@@ -172,7 +177,7 @@ impl UmatPoint {
                 &kspt,
                 jstep.as_ptr(),
                 &kinc,
-                80,
+                self.cmname_len,
             );
         }
         if self.pnewdt >= 1.0 {
