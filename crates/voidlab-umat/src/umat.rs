@@ -23,7 +23,6 @@
 //! that passes only the 37 arguments (MOOSE) is served as well. Nothing unwinds across the C boundary: a panic is
 //! caught and treated as bad input.
 
-use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use voidlab_kernels::error::MaterialError;
@@ -44,44 +43,44 @@ pub const PNEWDT_NOT_CONVERGED: f64 = 0.5;
 /// The type of [`umat_`] and [`UMAT`] as a function pointer (the Abaqus UMAT ABI with the
 /// gfortran convention of the hidden CMNAME length, a `usize` after the last argument).
 pub type UmatFn = unsafe extern "C" fn(
-    *mut f64,      // STRESS(NTENS)
-    *mut f64,      // STATEV(NSTATV)
-    *mut f64,      // DDSDDE(NTENS, NTENS)
-    *mut f64,      // SSE
-    *mut f64,      // SPD
-    *mut f64,      // SCD
-    *mut f64,      // RPL
-    *mut f64,      // DDSDDT(NTENS)
-    *mut f64,      // DRPLDE(NTENS)
-    *mut f64,      // DRPLDT
-    *const f64,    // STRAN(NTENS)
-    *const f64,    // DSTRAN(NTENS)
-    *const f64,    // TIME(2)
-    *const f64,    // DTIME
-    *const f64,    // TEMP
-    *const f64,    // DTEMP
-    *const f64,    // PREDEF
-    *const f64,    // DPRED
-    *const c_char, // CMNAME (80 characters)
-    *const i32,    // NDI
-    *const i32,    // NSHR
-    *const i32,    // NTENS
-    *const i32,    // NSTATV
-    *const f64,    // PROPS(NPROPS)
-    *const i32,    // NPROPS
-    *const f64,    // COORDS(3)
-    *const f64,    // DROT(3, 3)
-    *mut f64,      // PNEWDT
-    *const f64,    // CELENT
-    *const f64,    // DFGRD0(3, 3)
-    *const f64,    // DFGRD1(3, 3)
-    *const i32,    // NOEL
-    *const i32,    // NPT
-    *const i32,    // LAYER
-    *const i32,    // KSPT
-    *const i32,    // JSTEP(4)
-    *const i32,    // KINC
-    usize,         // hidden length of CMNAME
+    *mut f64,   // STRESS(NTENS)
+    *mut f64,   // STATEV(NSTATV)
+    *mut f64,   // DDSDDE(NTENS, NTENS)
+    *mut f64,   // SSE
+    *mut f64,   // SPD
+    *mut f64,   // SCD
+    *mut f64,   // RPL
+    *mut f64,   // DDSDDT(NTENS)
+    *mut f64,   // DRPLDE(NTENS)
+    *mut f64,   // DRPLDT
+    *const f64, // STRAN(NTENS)
+    *const f64, // DSTRAN(NTENS)
+    *const f64, // TIME(2)
+    *const f64, // DTIME
+    *const f64, // TEMP
+    *const f64, // DTEMP
+    *const f64, // PREDEF
+    *const f64, // DPRED
+    *const u8,  // CMNAME (80 characters)
+    *const i32, // NDI
+    *const i32, // NSHR
+    *const i32, // NTENS
+    *const i32, // NSTATV
+    *const f64, // PROPS(NPROPS)
+    *const i32, // NPROPS
+    *const f64, // COORDS(3)
+    *const f64, // DROT(3, 3)
+    *mut f64,   // PNEWDT
+    *const f64, // CELENT
+    *const f64, // DFGRD0(3, 3)
+    *const f64, // DFGRD1(3, 3)
+    *const i32, // NOEL
+    *const i32, // NPT
+    *const i32, // LAYER
+    *const i32, // KSPT
+    *const i32, // JSTEP(4)
+    *const i32, // KINC
+    usize,      // hidden length of CMNAME
 );
 
 /// Why a call wrote nothing but PNEWDT.
@@ -126,7 +125,7 @@ pub extern "C" fn umat_(
     _dtemp: *const f64,
     _predef: *const f64,
     _dpred: *const f64,
-    _cmname: *const c_char,
+    _cmname: *const u8,
     ndi: *const i32,
     nshr: *const i32,
     ntens: *const i32,
@@ -214,7 +213,7 @@ pub extern "C" fn UMAT(
     dtemp: *const f64,
     predef: *const f64,
     dpred: *const f64,
-    cmname: *const c_char,
+    cmname: *const u8,
     ndi: *const i32,
     nshr: *const i32,
     ntens: *const i32,

@@ -19,11 +19,11 @@
 //! enerInternNew = enerInternOld + ½ (σ_old + σ_new):Δε / ρ,   enerInelasNew = enerInelasOld + σ_new:Δε_p / ρ
 //! ```
 //! per unit mass. The packaging call (stepTime = totalTime = 0) is elastic: σ_new = σ_old +
-//! C:Δε, the state is copied. Bad input (PROPS, nstatev, layout, a state, ρ ≤ 0) is reported
+//! C:Δε, the state is copied. Annealing (lanneal = 1) is not supported: the call integrates
+//! as usual; relSpinInc, stretch and defgrad are not read (the host rotates the stress). Bad input (PROPS, nstatev, layout, a state, ρ ≤ 0) is reported
 //! once on stderr; the points concerned then keep their old stress, state and energies, as does
 //! a point whose increment fails even at the finest piece.
 
-use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use voidlab_kernels::gtn::{CoalescenceLaw, Gtn, HardeningLaw, NucleationLaw};
@@ -38,40 +38,40 @@ use crate::point::{integrate, Integration, Point};
 /// The type of [`vumat_`] and [`VUMAT`] as a function pointer (the hidden CMNAME length is a
 /// `usize` after the last argument).
 pub type VumatFn = unsafe extern "C" fn(
-    *const i32,    // nblock
-    *const i32,    // ndir
-    *const i32,    // nshr
-    *const i32,    // nstatev
-    *const i32,    // nfieldv
-    *const i32,    // nprops
-    *const i32,    // lanneal
-    *const f64,    // stepTime
-    *const f64,    // totalTime
-    *const f64,    // dt
-    *const c_char, // cmname
-    *const f64,    // coordMp(nblock, *)
-    *const f64,    // charLength(nblock)
-    *const f64,    // props(nprops)
-    *const f64,    // density(nblock)
-    *const f64,    // strainInc(nblock, ndir + nshr)
-    *const f64,    // relSpinInc(nblock, nshr)
-    *const f64,    // tempOld(nblock)
-    *const f64,    // stretchOld(nblock, ndir + nshr)
-    *const f64,    // defgradOld(nblock, ndir + 2 nshr)
-    *const f64,    // fieldOld(nblock, nfieldv)
-    *const f64,    // stressOld(nblock, ndir + nshr)
-    *const f64,    // stateOld(nblock, nstatev)
-    *const f64,    // enerInternOld(nblock)
-    *const f64,    // enerInelasOld(nblock)
-    *const f64,    // tempNew(nblock)
-    *const f64,    // stretchNew(nblock, ndir + nshr)
-    *const f64,    // defgradNew(nblock, ndir + 2 nshr)
-    *const f64,    // fieldNew(nblock, nfieldv)
-    *mut f64,      // stressNew(nblock, ndir + nshr)
-    *mut f64,      // stateNew(nblock, nstatev)
-    *mut f64,      // enerInternNew(nblock)
-    *mut f64,      // enerInelasNew(nblock)
-    usize,         // hidden length of cmname
+    *const i32, // nblock
+    *const i32, // ndir
+    *const i32, // nshr
+    *const i32, // nstatev
+    *const i32, // nfieldv
+    *const i32, // nprops
+    *const i32, // lanneal
+    *const f64, // stepTime
+    *const f64, // totalTime
+    *const f64, // dt
+    *const u8,  // cmname
+    *const f64, // coordMp(nblock, *)
+    *const f64, // charLength(nblock)
+    *const f64, // props(nprops)
+    *const f64, // density(nblock)
+    *const f64, // strainInc(nblock, ndir + nshr)
+    *const f64, // relSpinInc(nblock, nshr)
+    *const f64, // tempOld(nblock)
+    *const f64, // stretchOld(nblock, ndir + nshr)
+    *const f64, // defgradOld(nblock, ndir + 2 nshr)
+    *const f64, // fieldOld(nblock, nfieldv)
+    *const f64, // stressOld(nblock, ndir + nshr)
+    *const f64, // stateOld(nblock, nstatev)
+    *const f64, // enerInternOld(nblock)
+    *const f64, // enerInelasOld(nblock)
+    *const f64, // tempNew(nblock)
+    *const f64, // stretchNew(nblock, ndir + nshr)
+    *const f64, // defgradNew(nblock, ndir + 2 nshr)
+    *const f64, // fieldNew(nblock, nfieldv)
+    *mut f64,   // stressNew(nblock, ndir + nshr)
+    *mut f64,   // stateNew(nblock, nstatev)
+    *mut f64,   // enerInternNew(nblock)
+    *mut f64,   // enerInelasNew(nblock)
+    usize,      // hidden length of cmname
 );
 
 /// The Abaqus VUMAT (see the module documentation), under the name gfortran gives
@@ -92,7 +92,7 @@ pub extern "C" fn vumat_(
     step_time: *const f64,
     total_time: *const f64,
     dt: *const f64,
-    _cmname: *const c_char,
+    _cmname: *const u8,
     _coord_mp: *const f64,
     _char_length: *const f64,
     props: *const f64,
@@ -170,7 +170,7 @@ pub extern "C" fn VUMAT(
     step_time: *const f64,
     total_time: *const f64,
     dt: *const f64,
-    cmname: *const c_char,
+    cmname: *const u8,
     coord_mp: *const f64,
     char_length: *const f64,
     props: *const f64,

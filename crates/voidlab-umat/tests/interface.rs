@@ -432,7 +432,7 @@ fn call_vumat(
     let nstatev = (state_old.len() / density.len()) as i32;
     let nprops = props.len() as i32;
     let n = density.len();
-    let cmname = [b' ' as std::os::raw::c_char; 80];
+    let cmname = [b' '; 80];
     let zeros = vec![0.0; 9 * n];
     let mut out: Block = (
         vec![f64::NAN; stress_old.len()],

@@ -2,8 +2,6 @@
 //! kernel's own update along the same paths (shared by the test binaries).
 #![allow(dead_code)]
 
-use std::os::raw::c_char;
-
 use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::gtn::{dispatch, Coalescence, GtnParameters, Nucleation};
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor, Tangents};
@@ -124,9 +122,9 @@ impl UmatPoint {
     /// gfortran calls `SUBROUTINE UMAT`: every argument by reference, CMNAME an 80-character
     /// blank-padded buffer, its length by value after the last argument.
     pub fn call_with(&mut self, f: UmatFn, props: &[f64], dstran: &[f64], ndi: i32, nshr: i32) {
-        let mut cmname = [b' ' as c_char; 80];
+        let mut cmname = [b' '; 80];
         for (c, b) in cmname.iter_mut().zip(b"VOIDLAB_GTN") {
-            *c = *b as c_char;
+            *c = *b;
         }
         let (mut rpl, mut ddsddt, mut drplde, mut drpldt) = (0.0, [0.0; 6], [0.0; 6], 0.0);
         let (dtime, temp, dtemp, predef, dpred) = (1.0, 293.0, 0.0, [0.0], [0.0]);
