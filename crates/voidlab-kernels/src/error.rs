@@ -114,6 +114,14 @@ pub enum MaterialError {
     },
     /// The input (strain increment or state) holds NaN or infinity.
     NonFinite(&'static str),
+    /// The behaviour asks for a smaller increment (a UMAT that sets `PNEWDT < 1`); the
+    /// drivers cut the increment as after a failed return.
+    CutRequested {
+        /// Who asks (e.g. `"UMAT"`).
+        by: &'static str,
+        /// The suggested ratio of the new to the current increment (`PNEWDT`).
+        factor: f64,
+    },
     /// The decohesion element length is above the local snap-back limit (theory D.4).
     SnapBack {
         /// The limit that is exceeded (`"mode I"` or `"mode II"`).
@@ -136,6 +144,9 @@ impl fmt::Display for MaterialError {
                 write!(f, "{solver} has no solution: {reason}; cut the increment")
             }
             MaterialError::NonFinite(what) => write!(f, "non-finite value in {what}"),
+            MaterialError::CutRequested { by, factor } => {
+                write!(f, "{by} asks for a smaller increment (PNEWDT = {factor}); cut the increment")
+            }
             MaterialError::SnapBack { limit, limit_value, value } => write!(
                 f,
                 "local snap-back: effective_length L_e = {value:.6e} m exceeds the {limit} limit {limit_value:.6e} m \

@@ -10,7 +10,7 @@
 //!   localization analysis ([`bifurcation`]); they know nothing about drivers, files or plots;
 //! - `voidlab-sim`: [`driver`] and [`mpm`] integrate them along paths and in space;
 //! - this crate: [`case`] reads and validates TOML, [`checks`] and [`formulas`] judge a run,
-//!   [`report`] writes CSV, JSON and plots, [`app`] ties a case to its run and the command line.
+//!   [`report`] writes CSV, JSON and plots, [`umat`] drives compiled UMATs, [`app`] ties a case to its run and the command line.
 
 pub mod app;
 pub mod case;
@@ -18,6 +18,7 @@ pub mod checks;
 pub mod formulas;
 pub mod mpm_output;
 pub mod report;
+pub mod umat;
 
 // The kernels and the integrators, under one name for users of this crate.
 pub use voidlab_kernels::{

@@ -10,7 +10,7 @@ pub mod run;
 pub use ledger::EnergyLedger;
 pub use mixed::{solve_step, SolverSettings, StepFailure, StepStart};
 pub use path::{Control, LoadingPath, Target};
-pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, StepProbe};
+pub use probe::{LocalizationProbe, LocalizationSample, NoProbe, ProbeStep, StepProbe};
 pub use run::{
     run_path, run_path_observed, FailureEvent, Onset, PointRecord, PointRun, RunEnd, RunError,
     ONSET_TIME_TOLERANCE,

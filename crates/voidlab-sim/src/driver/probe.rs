@@ -4,7 +4,18 @@
 //! zero-sized type whose sampling inlines to nothing, so a case without `[bifurcation]`
 //! runs the same machine code as a loop that only calls the kernel and the mixed solve.
 
-use voidlab_kernels::material::{Behaviour, TangentRequest, TangentStore, Update};
+use voidlab_kernels::material::{Behaviour, Increment, TangentRequest, TangentStore, Update};
+
+/// Where a sampled update started: the state at the start of the (sub-)step and the
+/// increment the update integrated (probes that re-evaluate the behaviour, such as a
+/// finite-difference tangent check, start from here).
+#[derive(Debug, Clone, Copy)]
+pub struct ProbeStep<'a, S> {
+    /// The behaviour state at the start of the step (the update's input).
+    pub start: &'a S,
+    /// The converged increment (strain and times).
+    pub increment: Increment,
+}
 
 /// Something evaluated at the end of every converged step.
 pub trait StepProbe<B: Behaviour>: Sync {
@@ -15,10 +26,11 @@ pub trait StepProbe<B: Behaviour>: Sync {
     /// Whether [`StepProbe::indicator`] can mark an onset (then the driver keeps each step's
     /// start state so that it can re-solve inside the step).
     const TRACKS_ONSET: bool;
-    /// Samples a converged update and the tangents it was asked for.
+    /// Samples a converged update of `step` and the tangents it was asked for.
     fn sample(
         &self,
         behaviour: &B,
+        step: &ProbeStep<'_, B::State>,
         update: &Update<B::State>,
         tangents: &TangentStore,
     ) -> Self::Sample;
@@ -35,7 +47,7 @@ impl<B: Behaviour> StepProbe<B> for NoProbe {
     const REQUEST: TangentRequest = TangentRequest::NONE;
     const TRACKS_ONSET: bool = false;
     #[inline(always)]
-    fn sample(&self, _: &B, _: &Update<B::State>, _: &TangentStore) {}
+    fn sample(&self, _: &B, _: &ProbeStep<'_, B::State>, _: &Update<B::State>, _: &TangentStore) {}
     #[inline(always)]
     fn indicator(_: &()) -> Option<f64> {
         None
@@ -84,6 +96,7 @@ impl<B: Behaviour, const CONSISTENT: bool> StepProbe<B> for LocalizationProbe<CO
     fn sample(
         &self,
         behaviour: &B,
+        _: &ProbeStep<'_, B::State>,
         _: &Update<B::State>,
         tangents: &TangentStore,
     ) -> LocalizationSample {

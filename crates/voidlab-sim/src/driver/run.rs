@@ -9,10 +9,10 @@
 use super::ledger::EnergyLedger;
 use super::mixed::{solve_step, SolverSettings, StepFailure, StepStart};
 use super::path::LoadingPath;
-use super::probe::StepProbe;
+use super::probe::{ProbeStep, StepProbe};
 use std::ops::ControlFlow;
 use voidlab_kernels::error::MaterialError;
-use voidlab_kernels::material::Behaviour;
+use voidlab_kernels::material::{Behaviour, Increment};
 use voidlab_kernels::tensor::Mandel;
 
 /// The relative width in step time to which an onset is located.
@@ -210,9 +210,13 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                     &sol.update,
                 );
                 stats.1 += sol.iterations;
+                let step = ProbeStep {
+                    start: &cur.state,
+                    increment: Increment::new(de, cur.time, dt),
+                };
                 let sample = self
                     .probe
-                    .sample(self.behaviour, &sol.update, &sol.tangents);
+                    .sample(self.behaviour, &step, &sol.update, &sol.tangents);
                 if dt > 0.0 {
                     let rate = de / dt;
                     cur.rate_slope = if cur.last_dt > 0.0 {
@@ -515,7 +519,13 @@ mod tests {
         type Sample = f64;
         const REQUEST: TangentRequest = TangentRequest::NONE;
         const TRACKS_ONSET: bool = true;
-        fn sample(&self, _: &Elastic, u: &Update<Mandel>, _: &TangentStore) -> f64 {
+        fn sample(
+            &self,
+            _: &Elastic,
+            _: &ProbeStep<'_, Mandel>,
+            u: &Update<Mandel>,
+            _: &TangentStore,
+        ) -> f64 {
             1.0 - u.state[0] / self.0
         }
         fn indicator(s: &f64) -> Option<f64> {

@@ -20,6 +20,8 @@ use voidlab_kernels::gtn::{self, Coalescence, GtnParameters, Nucleation, Porosit
 use voidlab_kernels::material::substep::Substepped;
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
 
+use crate::umat::{self, abi::CMNAME_LEN, Umat};
+
 /// The bulk model of a case.
 #[derive(Debug, Clone)]
 pub enum BulkModel {
@@ -27,6 +29,8 @@ pub enum BulkModel {
     Elastic(IsotropicElasticity),
     /// Gurson–Tvergaard–Needleman.
     Gtn(GtnParameters),
+    /// A compiled UMAT.
+    Umat(Umat),
 }
 
 /// How a crack starts.
@@ -70,6 +74,15 @@ impl MaterialSpec {
         match &self.bulk {
             BulkModel::Elastic(e) => *e,
             BulkModel::Gtn(p) => p.elasticity,
+            BulkModel::Umat(u) => *u.elasticity(),
+        }
+    }
+
+    /// The UMAT, if the bulk is one.
+    pub fn umat(&self) -> Option<&Umat> {
+        match &self.bulk {
+            BulkModel::Umat(u) => Some(u),
+            _ => None,
         }
     }
 
@@ -77,7 +90,7 @@ impl MaterialSpec {
     pub fn gtn(&self) -> Option<&GtnParameters> {
         match &self.bulk {
             BulkModel::Gtn(p) => Some(p),
-            BulkModel::Elastic(_) => None,
+            BulkModel::Elastic(_) | BulkModel::Umat(_) => None,
         }
     }
 
@@ -167,10 +180,11 @@ pub fn material_spec(
     needs_length: bool,
 ) -> Result<MaterialSpec, CaseError> {
     material.check_model_keys(file)?;
-    let elasticity = material.elasticity(file)?;
     let bulk = match material.model {
-        ModelKind::Elastic => BulkModel::Elastic(elasticity),
+        ModelKind::Umat => BulkModel::Umat(umat_behaviour(file, material)?),
+        ModelKind::Elastic => BulkModel::Elastic(material.elasticity(file)?),
         ModelKind::Gtn => {
+            let elasticity = material.elasticity(file)?;
             let p = GtnParameters {
                 elasticity,
                 yield_stress: material.yield_stress.unwrap_or(f64::NAN),
@@ -233,7 +247,7 @@ pub fn material_spec(
                     Trigger::Prescribed(Vector3::new(n[0], n[1], n[2]).normalize())
                 }
                 TriggerKind::Bifurcation => {
-                    if material.model == ModelKind::Elastic {
+                    if material.model != ModelKind::Gtn {
                         return Err(CaseError::key(file, "decohesion.trigger", "\"bifurcation\" needs a softening bulk (model = \"gtn\"); an elastic bulk never localizes. Use \"prescribed\""));
                     }
                     Trigger::Bifurcation {
@@ -252,6 +266,86 @@ pub fn material_spec(
         bulk,
         decohesion,
         substepping: None,
+    })
+}
+
+/// Validates the UMAT keys of `[material]`, loads the library and calls the UMAT once for
+/// its elastic reference.
+fn umat_behaviour(file: &Path, m: &MaterialConfig) -> Result<Umat, CaseError> {
+    let key = |k: &str| format!("material.{k}");
+    let library = m.library.as_deref().expect("checked by check_model_keys");
+    let symbol = m.symbol.as_deref().unwrap_or("umat_");
+    if symbol.is_empty() {
+        return Err(CaseError::key(file, key("symbol"), "must not be empty"));
+    }
+    let ntens = m.ntens.unwrap_or(6);
+    if ntens != 6 && ntens != 4 {
+        return Err(CaseError::key(
+            file,
+            key("ntens"),
+            format!("{ntens} is not allowed; allowed values are 6 (3-D) and 4 (NDI = 3, NSHR = 1: plane strain)"),
+        ));
+    }
+    let name = m.material_name.as_deref().unwrap_or("UMAT");
+    if name.is_empty()
+        || name.len() > CMNAME_LEN
+        || !name.bytes().all(|b| b.is_ascii_graphic() || b == b' ')
+    {
+        return Err(CaseError::key(
+            file,
+            key("material_name"),
+            format!("\"{name}\" must be 1 to {CMNAME_LEN} printable ASCII characters (CMNAME is CHARACTER*80)"),
+        ));
+    }
+    let props = m.properties.clone().unwrap_or_default();
+    let statev = m.state.clone().unwrap_or_default();
+    for (k, values) in [("properties", &props), ("state", &statev)] {
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(CaseError::key(
+                file,
+                key(k),
+                format!("entry {} is not a finite number", i + 1),
+            ));
+        }
+    }
+    if let Some(b) = umat::bundled(library) {
+        if let Some(n) = b.state_length.map(|f| f(ntens)) {
+            if statev.len() != n {
+                return Err(CaseError::key(
+                    file,
+                    key("state"),
+                    format!(
+                        "has {} entries; \"@{}\" needs NSTATV = {n} with NTENS = {ntens}",
+                        statev.len(),
+                        b.name
+                    ),
+                ));
+            }
+        }
+        if let Some((lo, hi)) = b.properties {
+            if !(lo..=hi).contains(&props.len()) {
+                return Err(CaseError::key(
+                    file,
+                    key("properties"),
+                    format!(
+                        "has {} entries; \"@{}\" takes {lo} to {hi}: {}",
+                        props.len(),
+                        b.name,
+                        b.properties_doc
+                    ),
+                ));
+            }
+        }
+    }
+    let base = file.parent().unwrap_or(Path::new("."));
+    let loaded = umat::load(library, symbol, base)
+        .map_err(|e| CaseError::key(file, key(e.key), e.message))?;
+    Umat::new(loaded, props, statev, name, ntens).map_err(|e| {
+        CaseError::key(
+            file,
+            key("library"),
+            format!("{}; check `properties` (NPROPS) and `state` (NSTATV) against what the UMAT expects", e.0),
+        )
     })
 }
 
@@ -291,6 +385,7 @@ where
     match bulk {
         BulkModel::Elastic(e) => w.visit(Elastic::new(*e)),
         BulkModel::Gtn(p) => gtn::dispatch(*p, w)?,
+        BulkModel::Umat(u) => w.visit(u.clone()),
     }
 }
 
@@ -298,7 +393,7 @@ where
 /// per effect:
 ///
 /// ```text
-/// bulk (elastic | GTN, itself a chain over hardening, coalescence, nucleation)
+/// bulk (elastic | GTN, itself a chain over hardening, coalescence, nucleation | UMAT)
 ///   → decohesion (none | prescribed onset | bifurcation onset)
 ///     → substepping (none | porosity-growth bound)  → visitor
 /// ```

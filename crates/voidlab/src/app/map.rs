@@ -80,7 +80,7 @@ pub fn quantities(spec: &MaterialSpec) -> Quantities {
     };
     q.add(
         QuantityKind::Column,
-        &point_kind::history_columns(true, false, false, &[]),
+        &point_kind::history_columns(&point_kind::BIFURCATION_COLUMNS, false, false, &[]),
     );
     q.add(QuantityKind::Column, &point_kind::ONSET_MEASURES);
     q.add(
@@ -98,9 +98,23 @@ pub fn quantities(spec: &MaterialSpec) -> Quantities {
 
 /// Parses and validates a map case.
 pub fn prepare(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
+    prepare_tables(file, text).map_err(|e| e.located(text))
+}
+
+fn prepare_tables(file: &Path, text: &str) -> Result<PreparedMap, CaseError> {
     let case: MapCase = case::parse_toml(file, text)?;
     let tangent = case.bifurcation.map(|b| b.tangent).unwrap_or_default();
     let spec = build::material_spec(file, &case.material, None, tangent, true)?;
+    if let Some(u) = spec.umat() {
+        point_kind::umat_bifurcation(file, tangent, u)?;
+    }
+    if case.solver.check_tangent.is_some() {
+        return Err(CaseError::key(
+            file,
+            "solver.check_tangent",
+            "is for point runs (kind = \"point\"); remove it",
+        ));
+    }
     let (triaxiality, lode) = case.map.axes(file)?;
     let mut settings = case.solver.settings(file)?;
     let spec = MaterialSpec {
@@ -175,7 +189,7 @@ impl RunMap<'_> {
             .flat_map(|&l| m.triaxiality.iter().map(move |&t| (t, l)))
             .collect();
         let virgin = LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
-        let layout = point_kind::HistoryLayout::new(b, true);
+        let layout = point_kind::HistoryLayout::new(b, &point_kind::BIFURCATION_COLUMNS);
         grid.par_iter()
             .map(|&(t, l)| {
                 if self.deadline.is_some_and(|d| Instant::now() >= d) {

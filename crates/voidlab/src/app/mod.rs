@@ -10,6 +10,7 @@ pub mod map;
 pub mod mpm;
 pub mod point;
 pub mod progress;
+pub mod tangent_check;
 pub mod verify;
 
 use std::path::{Path, PathBuf};

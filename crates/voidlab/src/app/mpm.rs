@@ -81,7 +81,18 @@ pub struct PreparedMpm {
 
 /// Parses and validates an MPM case.
 pub fn prepare(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
+    prepare_tables(file, text).map_err(|e| e.located(text))
+}
+
+fn prepare_tables(file: &Path, text: &str) -> Result<PreparedMpm, CaseError> {
     let case: MpmCase = case::parse_toml(file, text)?;
+    if case.material.model == crate::case::material::ModelKind::Umat {
+        return Err(CaseError::key(
+            file,
+            "material.model",
+            "\"umat\" is for point and map cases; the MPM runs \"gtn\" or \"elastic\"",
+        ));
+    }
     if let Some(d) = &case.decohesion {
         if d.effective_length.is_some() {
             return Err(CaseError::key(file, "decohesion.effective_length", "is derived by the MPM from the particle size (L_e = h / particles_per_cell); remove it"));

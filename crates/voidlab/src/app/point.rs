@@ -13,6 +13,7 @@ use serde_json::{json, Value};
 
 use super::build::{self, MaterialSpec};
 use super::progress::Progress;
+use super::tangent_check::{initial_tangent_error, Checked, TangentCheck};
 use super::{AppError, CaseOutcome, RunOptions, RunStatus, SummaryHead};
 use crate::case::check::{validate_checks, Quantities, QuantityKind};
 use crate::case::TangentChoice;
@@ -22,6 +23,7 @@ use crate::formulas;
 use crate::report::decimate::RowDecimator;
 use crate::report::plot::{write_heat_map, write_line_plot, HeatMap, LinePlot, Series};
 use crate::report::{self, json_number, CsvStream};
+use crate::umat::Umat;
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor, DissipationChannel};
 use voidlab_kernels::tensor;
 use voidlab_sim::driver::{
@@ -79,6 +81,10 @@ pub const SCALARS: [&str; 3] = [
     "relative_energy_residual",
     "extra_substeps",
 ];
+/// The history column added by `[solver] check_tangent = true`.
+pub const TANGENT_ERROR_COLUMN: &str = "tangent_error";
+/// The run scalar added by `[solver] check_tangent = true`: the largest `tangent_error`.
+pub const TANGENT_SCALARS: [&str; 1] = ["max_tangent_error"];
 /// Run scalars added by `[decohesion]` (per unit area: × L_e).
 pub const DECOHESION_SCALARS: [&str; 3] = [
     "decohesion_energy_per_area",
@@ -112,6 +118,13 @@ pub trait SampleColumns {
 impl SampleColumns for () {
     const NAMES: &'static [&'static str] = &[];
     fn push_values(&self, _: &mut Vec<f64>) {}
+}
+
+impl SampleColumns for Checked<()> {
+    const NAMES: &'static [&'static str] = &[TANGENT_ERROR_COLUMN];
+    fn push_values(&self, row: &mut Vec<f64>) {
+        row.push(self.tangent_error);
+    }
 }
 
 impl SampleColumns for LocalizationSample {
@@ -159,10 +172,11 @@ pub struct PreparedPoint {
 }
 
 /// The history columns of a point run, in order: the fixed ones, `d_creep` for a behaviour
-/// with a creep channel, the localization columns with `[bifurcation]`, the crack columns
-/// with decohesion, then the behaviour's other variables.
+/// with a creep channel, the probe's columns (`sample`: the localization columns with
+/// `[bifurcation]`, then `tangent_error` with `check_tangent`), the crack columns with
+/// decohesion, then the behaviour's other variables (a UMAT's `statev1 …`).
 pub fn history_columns(
-    bifurcation: bool,
+    sample: &[&str],
     decohesion: bool,
     creep: bool,
     extra: &[String],
@@ -172,9 +186,7 @@ pub fn history_columns(
     if creep {
         c.push("d_creep".into());
     }
-    if bifurcation {
-        c.extend(BIFURCATION_COLUMNS.iter().map(|s| s.to_string()));
-    }
+    c.extend(sample.iter().map(|s| s.to_string()));
     if decohesion {
         c.extend(DECOHESION_COLUMNS.iter().map(|s| s.to_string()));
     }
@@ -182,18 +194,42 @@ pub fn history_columns(
     c
 }
 
+/// The probe columns of a case: the localization columns with `[bifurcation]`, or
+/// `tangent_error` with `check_tangent` (the two are not combined: each probe is one more
+/// compiled copy of the point loop per behaviour type).
+pub fn sample_columns(bifurcation: bool, check_tangent: bool) -> &'static [&'static str] {
+    match (bifurcation, check_tangent) {
+        (true, _) => &BIFURCATION_COLUMNS,
+        (false, true) => <Checked<()> as SampleColumns>::NAMES,
+        (false, false) => &[],
+    }
+}
+
 /// What a point case produces, for its checks.
-pub fn quantities(case: &PointCase, path: &LoadingPath) -> Quantities {
+pub fn quantities(case: &PointCase, spec: &MaterialSpec, path: &LoadingPath) -> Quantities {
     let bif = case.bifurcation.is_some();
+    let check_tangent = case.solver.check_tangent.unwrap_or(false);
     let mut q = Quantities {
         onset: bif,
         time: Some((path.times[0], *path.times.last().expect("validated path"))),
         ..Default::default()
     };
+    let (creep, variables) = match spec.umat() {
+        Some(u) => (true, u.variables()),
+        None => (false, Vec::new()),
+    };
     q.add(
         QuantityKind::Column,
-        &history_columns(bif, case.decohesion.is_some(), false, &[]),
+        &history_columns(
+            sample_columns(bif, check_tangent),
+            case.decohesion.is_some(),
+            creep,
+            &variables,
+        ),
     );
+    if check_tangent {
+        q.add(QuantityKind::Scalar, &TANGENT_SCALARS);
+    }
     if bif {
         q.add(QuantityKind::OnsetOnly, &ONSET_MEASURES);
     }
@@ -209,6 +245,10 @@ pub fn quantities(case: &PointCase, path: &LoadingPath) -> Quantities {
 
 /// Parses and validates a point case.
 pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
+    prepare_tables(file, text).map_err(|e| e.located(text))
+}
+
+fn prepare_tables(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
     let case: PointCase = case::parse_toml(file, text)?;
     let tangent = case.bifurcation.map(|b| b.tangent).unwrap_or_default();
     let spec = build::material_spec(
@@ -220,6 +260,16 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
     )?;
     let path = case.path.build(file)?;
     let settings = case.solver.settings(file)?;
+    if case.solver.check_tangent == Some(true) && case.bifurcation.is_some() {
+        return Err(CaseError::key(
+            file,
+            "solver.check_tangent",
+            "cannot be combined with [bifurcation]; check the tangent in a case of its own",
+        ));
+    }
+    if let Some(u) = spec.umat() {
+        check_umat_case(file, &case, u)?;
+    }
     let spec = MaterialSpec {
         substepping: case.solver.max_porosity_growth,
         ..spec
@@ -241,7 +291,7 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
         text,
         &case.check,
         &mut checks,
-        &quantities(&case, &path),
+        &quantities(&case, &spec, &path),
         &|f, q| formulas::supports(&spec, f, q),
     )?;
     Ok(PreparedPoint {
@@ -253,6 +303,48 @@ pub fn prepare(file: &Path, text: &str) -> Result<PreparedPoint, CaseError> {
         checks,
         history_every,
     })
+}
+
+/// What a UMAT point case must satisfy beyond the keys: `[bifurcation]` analyses DDSDDE
+/// (`tangent = "consistent"`) against an isotropic elastic reference, and with `NTENS = 4`
+/// the path leaves ε13 and ε23 at zero.
+fn check_umat_case(file: &Path, case: &PointCase, u: &Umat) -> Result<(), CaseError> {
+    if let Some(b) = case.bifurcation {
+        umat_bifurcation(file, b.tangent, u)?;
+    }
+    if u.ntens() == 4 {
+        let p = &case.path;
+        for (k, v) in [
+            ("e13", &p.e13),
+            ("e23", &p.e23),
+            ("s13", &p.s13),
+            ("s23", &p.s23),
+        ] {
+            if v.as_ref().is_some_and(|v| v.iter().any(|x| *x != 0.0)) {
+                return Err(CaseError::key(file, format!("path.{k}"), "must be zero at every knot (or absent) with material.ntens = 4: a plane-strain UMAT (NSHR = 1) has no 13 and 23 components"));
+            }
+        }
+        if let Some(r) = p.ratio.iter().find(|r| {
+            ["s13", "s23"].contains(&r.component.as_str())
+                || ["s13", "s23"].contains(&r.of.as_str())
+        }) {
+            return Err(CaseError::key(file, "path.ratio", format!("{} = {} {} drives a 13 or 23 component, which a plane-strain UMAT (material.ntens = 4) does not have", r.component, r.factor, r.of)));
+        }
+    }
+    Ok(())
+}
+
+/// A UMAT's `[bifurcation]`: its one tangent is DDSDDE (consistent), and det A^e needs its
+/// elastic reference to be isotropic.
+pub fn umat_bifurcation(file: &Path, tangent: TangentChoice, u: &Umat) -> Result<(), CaseError> {
+    if tangent != TangentChoice::Consistent {
+        return Err(CaseError::key(file, "bifurcation.tangent", "model = \"umat\" gives one tangent, DDSDDE (the consistent tangent); set tangent = \"consistent\""));
+    }
+    let dev = u.isotropy_deviation();
+    if dev > crate::umat::behaviour::ISOTROPY_TOLERANCE {
+        return Err(CaseError::key(file, "material.library", format!("DDSDDE at the initial state deviates from isotropic elasticity by {dev:.3e} (relative, max norm; allowed {:e}); det A^e of [bifurcation] needs an isotropic elastic reference", crate::umat::behaviour::ISOTROPY_TOLERANCE)));
+    }
+    Ok(())
 }
 
 /// The results of a point run, ready for outputs.
@@ -331,8 +423,8 @@ pub struct HistoryLayout {
 }
 
 impl HistoryLayout {
-    /// The layout of `behaviour`'s records, with the localization columns if `bifurcation`.
-    pub fn new<B: Behaviour>(behaviour: &B, bifurcation: bool) -> Self {
+    /// The layout of `behaviour`'s records, with the probe's columns `sample`.
+    pub fn new<B: Behaviour>(behaviour: &B, sample: &[&str]) -> Self {
         let names = behaviour.variables();
         let find = |n: &str| names.iter().position(|v| v == n);
         let crack = match (find("opening"), find("sliding"), find("effective_traction")) {
@@ -352,7 +444,7 @@ impl HistoryLayout {
             .contains(&DissipationChannel::Creep);
         let extra_names: Vec<String> = extra.iter().map(|&i| names[i].clone()).collect();
         Self {
-            columns: history_columns(bifurcation, crack.is_some(), creep, &extra_names),
+            columns: history_columns(sample, crack.is_some(), creep, &extra_names),
             porosity: find("porosity"),
             matrix_plastic_strain: find("matrix_plastic_strain"),
             crack,
@@ -514,8 +606,11 @@ impl Simulate<'_> {
     {
         let start = Instant::now();
         let prep = self.prep;
-        let layout = HistoryLayout::new(b, !P::Sample::NAMES.is_empty());
+        let layout = HistoryLayout::new(b, P::Sample::NAMES);
         let cols = &layout.columns;
+        let tangent_column = cols.iter().position(|c| c == TANGENT_ERROR_COLUMN);
+        // the largest tangent error (NaN once any is NaN, so that a check on it fails)
+        let mut max_tangent_error = 0.0f64;
         let (t0, t1) = (
             self.path.times[0],
             *self.path.times.last().expect("validated path"),
@@ -544,6 +639,14 @@ impl Simulate<'_> {
         let mut sink = self.sink.take();
         let run = run_path_observed(b, self.path, &prep.settings, probe, initial, &mut |r| {
             let row = layout.row(b, r);
+            if let Some(i) = tangent_column {
+                let e = row[i];
+                max_tangent_error = if e.is_nan() || max_tangent_error.is_nan() {
+                    f64::NAN
+                } else {
+                    max_tangent_error.max(e)
+                };
+            }
             checks.observe(&row);
             if let Some(s) = sink.as_mut() {
                 s(&row);
@@ -604,6 +707,9 @@ impl Simulate<'_> {
         scalars.insert("energy_residual".into(), l.residual());
         scalars.insert("relative_energy_residual".into(), l.relative_residual());
         scalars.insert("extra_substeps".into(), run.extra_substeps as f64);
+        if tangent_column.is_some() {
+            scalars.insert(TANGENT_SCALARS[0].into(), max_tangent_error);
+        }
         if let Some(le) = prep
             .case
             .decohesion
@@ -708,15 +814,23 @@ impl BehaviourVisitor for Simulate<'_> {
     type Output = Result<PointResults, AppError>;
     fn visit<B: Behaviour + Clone + 'static>(mut self, b: B) -> Self::Output {
         let virgin = || LocalizationSample::of(b.elasticity().stiffness(), b.elasticity());
-        match self.prep.case.bifurcation.map(|c| c.tangent) {
-            None => self.go(&b, &NoProbe, (), &[]),
-            Some(TangentChoice::Continuum) => {
-                self.go(&b, &LocalizationProbe::<false>, virgin(), &["bifurcation"])
-            }
-            Some(TangentChoice::Consistent) => {
-                self.go(&b, &LocalizationProbe::<true>, virgin(), &["bifurcation"])
-            }
+        if !self.prep.case.solver.check_tangent.unwrap_or(false) {
+            return match self.prep.case.bifurcation.map(|c| c.tangent) {
+                None => self.go(&b, &NoProbe, (), &[]),
+                Some(TangentChoice::Continuum) => {
+                    self.go(&b, &LocalizationProbe::<false>, virgin(), &["bifurcation"])
+                }
+                Some(TangentChoice::Consistent) => {
+                    self.go(&b, &LocalizationProbe::<true>, virgin(), &["bifurcation"])
+                }
+            };
         }
+        // validated: check_tangent runs without [bifurcation]
+        let start = Checked {
+            inner: (),
+            tangent_error: initial_tangent_error(&b, self.path.times[0]),
+        };
+        self.go(&b, &TangentCheck(NoProbe), start, &["tangent_check"])
     }
 }
 
@@ -822,8 +936,18 @@ fn plots(prep: &PreparedPoint, data: &PlotData, out: &Path) -> Result<(), AppErr
         .zip(&energy)
         .map(|(c, v)| Series::line(format!("{c} (J/m³)"), pairs(&t, v)))
         .collect();
+    let creep = col("d_creep");
+    if !creep.is_empty() {
+        series.push(Series::line("d_creep (J/m³)", pairs(&t, &creep)));
+    }
     let residual: Vec<f64> = (0..t.len())
-        .map(|i| energy[0][i] - energy[1][i] - energy[2][i] - energy[3][i])
+        .map(|i| {
+            energy[0][i]
+                - energy[1][i]
+                - energy[2][i]
+                - energy[3][i]
+                - creep.get(i).copied().unwrap_or(0.0)
+        })
         .collect();
     series.push(Series::line("residual", pairs(&t, &residual)));
     write_line_plot(
@@ -914,6 +1038,12 @@ pub fn write_outputs(
             "relative_residual": json_number(s["relative_energy_residual"]),
         }),
     );
+    if let (Some(c), Some(energy)) = (
+        pr.last.get("d_creep"),
+        summary.get_mut("energy").and_then(Value::as_object_mut),
+    ) {
+        energy.insert("d_creep".into(), json_number(*c));
+    }
     summary.insert("onset".into(), pr.onset_json.clone());
     summary.insert("failure".into(), pr.failure_json.clone());
     summary.insert("compute_seconds".into(), json!(pr.compute_seconds));

@@ -15,6 +15,19 @@ pub enum ModelKind {
     Gtn,
     /// Isotropic linear elasticity.
     Elastic,
+    /// A compiled UMAT (Abaqus/Standard interface) from a shared object.
+    Umat,
+}
+
+impl ModelKind {
+    /// The name used in `model = "..."`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelKind::Gtn => "gtn",
+            ModelKind::Elastic => "elastic",
+            ModelKind::Umat => "umat",
+        }
+    }
 }
 
 /// Porosity growth integration (`porosity_update`, a voidlab extension).
@@ -54,12 +67,12 @@ pub struct NucleationConfig {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialConfig {
-    /// `"gtn"` or `"elastic"`.
+    /// `"gtn"`, `"elastic"` or `"umat"`.
     pub model: ModelKind,
-    /// E (Pa).
-    pub young: f64,
-    /// ν.
-    pub poisson: f64,
+    /// E (Pa); gtn and elastic (a UMAT's elastic reference comes from its DDSDDE).
+    pub young: Option<f64>,
+    /// ν; gtn and elastic.
+    pub poisson: Option<f64>,
     /// ρ (kg/m³), needed by `mpm`.
     pub density: Option<f64>,
     /// σ0 (Pa).
@@ -80,12 +93,45 @@ pub struct MaterialConfig {
     pub coalescence: Option<CoalescenceConfig>,
     /// Chu–Needleman nucleation (optional effect).
     pub nucleation: Option<NucleationConfig>,
+    /// UMAT: the shared object (relative to the case file) or a bundled `@name`.
+    pub library: Option<String>,
+    /// UMAT: the entry point's symbol (default `"umat_"`, gfortran's name of UMAT).
+    pub symbol: Option<String>,
+    /// UMAT: `PROPS`.
+    pub properties: Option<Vec<f64>>,
+    /// UMAT: the initial `STATEV` (its length is `NSTATV`).
+    pub state: Option<Vec<f64>>,
+    /// UMAT: `CMNAME` (default `"UMAT"`, at most 80 characters).
+    pub material_name: Option<String>,
+    /// UMAT: `NTENS`, 6 (default) or 4 (NDI = 3, NSHR = 1: plane strain).
+    pub ntens: Option<usize>,
 }
 
+/// The UMAT keys of `[material]`.
+pub const UMAT_KEYS: [&str; 6] = [
+    "library",
+    "symbol",
+    "properties",
+    "state",
+    "material_name",
+    "ntens",
+];
+
 impl MaterialConfig {
-    /// Validated elastic constants (`material.young`, `material.poisson`).
+    /// Validated elastic constants (`material.young`, `material.poisson`) of a gtn or
+    /// elastic material.
     pub fn elasticity(&self, file: &Path) -> Result<IsotropicElasticity, CaseError> {
-        IsotropicElasticity::new(self.young, self.poisson).map_err(|e| {
+        let need = |k: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                CaseError::key(
+                    file,
+                    format!("material.{k}"),
+                    format!("missing; required by model = \"{}\"", self.model.name()),
+                )
+            })
+        };
+        let (young, poisson) = (need("young", self.young)?, need("poisson", self.poisson)?);
+        IsotropicElasticity::new(young, poisson).map_err(|e| {
             CaseError::key(
                 file,
                 format!("material.{}", e.name),
@@ -119,8 +165,55 @@ impl MaterialConfig {
         Ok(rho)
     }
 
-    /// Rejects GTN keys on an elastic material, where they would be silently ignored.
+    /// Whether each UMAT key is present, in the order of [`UMAT_KEYS`].
+    fn umat_keys_present(&self) -> [bool; 6] {
+        [
+            self.library.is_some(),
+            self.symbol.is_some(),
+            self.properties.is_some(),
+            self.state.is_some(),
+            self.material_name.is_some(),
+            self.ntens.is_some(),
+        ]
+    }
+
+    /// Rejects keys of another model, where they would be silently ignored.
     pub fn check_model_keys(&self, file: &Path) -> Result<(), CaseError> {
+        if self.model != ModelKind::Umat {
+            if let Some(k) = UMAT_KEYS
+                .iter()
+                .zip(self.umat_keys_present())
+                .find_map(|(k, p)| p.then_some(k))
+            {
+                return Err(CaseError::key(file, format!("material.{k}"), format!("is a UMAT key and not used by model = \"{}\"; remove it or set model = \"umat\"", self.model.name())));
+            }
+        }
+        if self.model == ModelKind::Umat {
+            let foreign = [
+                ("young", self.young.is_some()),
+                ("poisson", self.poisson.is_some()),
+                ("yield_stress", self.yield_stress.is_some()),
+                ("hardening_modulus", self.hardening_modulus.is_some()),
+                ("q1", self.q1.is_some()),
+                ("q2", self.q2.is_some()),
+                ("q3", self.q3.is_some()),
+                ("porosity", self.porosity.is_some()),
+                ("porosity_update", self.porosity_update.is_some()),
+                ("coalescence", self.coalescence.is_some()),
+                ("nucleation", self.nucleation.is_some()),
+            ];
+            if let Some((k, _)) = foreign.iter().find(|(_, present)| *present) {
+                return Err(CaseError::key(file, format!("material.{k}"), "is not used by model = \"umat\": the UMAT takes its parameters from `properties`, and voidlab's elastic reference is its DDSDDE at the initial state; remove it"));
+            }
+            if self.library.is_none() {
+                return Err(CaseError::key(
+                    file,
+                    "material.library",
+                    "missing; required by model = \"umat\" (a shared object, relative to the case file, or \"@j2_fixture\")",
+                ));
+            }
+            return Ok(());
+        }
         if self.model == ModelKind::Elastic {
             let gtn_keys = [
                 ("yield_stress", self.yield_stress.is_some()),
@@ -279,7 +372,7 @@ mod tests {
     fn material_handles_errors() {
         let f = Path::new("a.toml");
         let mut m = gtn();
-        m.poisson = 0.5;
+        m.poisson = Some(0.5);
         let e = m.elasticity(f).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("material.poisson"));
         assert!(e.message.contains("(-1, 0.5)"));

@@ -51,6 +51,16 @@ impl CaseError {
         self.line = line.or(self.line);
         self
     }
+    /// The same error, pointing at the line of its key in `text` (the `key = ...` line in
+    /// its table, else the table's header) when it has none yet.
+    pub fn located(self, text: &str) -> Self {
+        if self.line.is_some() {
+            return self;
+        }
+        let line = self.key.as_deref().and_then(|k| key_line(text, k));
+        self.at_line(line)
+    }
+
     /// An error about the whole file.
     pub fn file(file: &Path, message: impl Into<String>) -> Self {
         Self {
@@ -90,6 +100,9 @@ pub struct SolverConfig {
     /// Substep every constitutive update so that the porosity grows by at most this factor
     /// per piece (as the MPM does with 1.1); absent: no substepping.
     pub max_porosity_growth: Option<f64>,
+    /// Compare the consistent tangent at every step with central differences of the model
+    /// (point runs; adds `tangent_error` and `max_tangent_error`).
+    pub check_tangent: Option<bool>,
 }
 
 impl SolverConfig {
@@ -234,6 +247,30 @@ impl Kind {
     }
 }
 
+/// The 1-based line of the dotted `key` (`material.library`) in `text`: the `library = ...`
+/// line inside `[material]`, else that table's header line.
+pub fn key_line(text: &str, key: &str) -> Option<usize> {
+    let (table, name) = key.rsplit_once('.')?;
+    let lines: Vec<&str> = text.lines().collect();
+    let header = |l: &str| {
+        let t = l.trim();
+        t.starts_with('[')
+            && !t.starts_with("[[")
+            && t.trim_matches(|c| c == '[' || c == ']').trim() == table
+    };
+    let start = lines.iter().position(|l| header(l))?;
+    let found = lines[start + 1..]
+        .iter()
+        .take_while(|l| !l.trim_start().starts_with('['))
+        .position(|l| {
+            l.trim_start()
+                .strip_prefix(name)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|p| start + 1 + p);
+    Some(found.unwrap_or(start) + 1)
+}
+
 /// Reads a case file's text.
 pub fn read_text(file: &Path) -> Result<String, CaseError> {
     std::fs::read_to_string(file)
@@ -342,6 +379,16 @@ mod tests {
         let f = Path::new("x.toml");
         assert_eq!(kind_of(f, "kind = \"point\"").unwrap(), Kind::Point);
         assert_eq!(kind_of(f, "kind = \"mpm\"\n[scene]\n").unwrap(), Kind::Mpm);
+    }
+
+    #[test]
+    fn key_line_works() {
+        let t = "kind = \"point\"\n[material]\nmodel = \"umat\"\nlibrary = \"x.so\"\n[path]\nlibrary = 1\n";
+        assert_eq!(key_line(t, "material.library"), Some(4));
+        assert_eq!(key_line(t, "material.state"), Some(2));
+        assert_eq!(key_line(t, "solver.tolerance"), None);
+        let e = CaseError::key(Path::new("c.toml"), "material.library", "x").located(t);
+        assert_eq!(e.line, Some(4));
     }
 
     #[test]
