@@ -30,7 +30,7 @@ pub enum BulkModel {
     /// Gurson–Tvergaard–Needleman.
     Gtn(GtnParameters),
     /// A compiled UMAT.
-    Umat(Umat),
+    Umat(Box<Umat>),
 }
 
 /// How a crack starts.
@@ -81,7 +81,7 @@ impl MaterialSpec {
     /// The UMAT, if the bulk is one.
     pub fn umat(&self) -> Option<&Umat> {
         match &self.bulk {
-            BulkModel::Umat(u) => Some(u),
+            BulkModel::Umat(u) => Some(u.as_ref()),
             _ => None,
         }
     }
@@ -181,7 +181,7 @@ pub fn material_spec(
 ) -> Result<MaterialSpec, CaseError> {
     material.check_model_keys(file)?;
     let bulk = match material.model {
-        ModelKind::Umat => BulkModel::Umat(umat_behaviour(file, material)?),
+        ModelKind::Umat => BulkModel::Umat(Box::new(umat_behaviour(file, material)?)),
         ModelKind::Elastic => BulkModel::Elastic(material.elasticity(file)?),
         ModelKind::Gtn => {
             let elasticity = material.elasticity(file)?;
@@ -385,7 +385,7 @@ where
     match bulk {
         BulkModel::Elastic(e) => w.visit(Elastic::new(*e)),
         BulkModel::Gtn(p) => gtn::dispatch(*p, w)?,
-        BulkModel::Umat(u) => w.visit(u.clone()),
+        BulkModel::Umat(u) => w.visit(u.as_ref().clone()),
     }
 }
 

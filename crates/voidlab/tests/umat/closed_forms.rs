@@ -28,9 +28,10 @@ fn uniaxial_stress_with_reversal_works() {
     assert_close("s11", &s11, &reference);
     // the path reaches reverse yielding, so the closed form's three branches are all seen
     assert!(s11.last().unwrap() < &-(SIGMA0 + 1e6));
-    // lateral stresses stay zero, and STATEV(1) is the accumulated p of the closed form
+    // lateral stresses stay zero to the Newton tolerance (1e-10 × 1e-3 E = 0.02 Pa), and
+    // STATEV(1) is the accumulated p of the closed form
     for c in ["s22", "s33", "s12"] {
-        assert!(t.column(c).unwrap().iter().all(|v| v.abs() < 1e-2), "{c}");
+        assert!(t.column(c).unwrap().iter().all(|v| v.abs() <= 2e-2), "{c}");
     }
     let p_max = 5e-3 - uniaxial(5e-3, 5e-3, false) / E;
     let p_end = 2.0 * p_max - (-5e-3 - s11.last().unwrap() / E);
@@ -139,7 +140,9 @@ fn same_history_as_native_von_mises_works() {
     let (_, b) = simulate(&d, "native", &native);
     for c in ["s11", "s22", "s33", "e33", "det_a_ratio"] {
         let (x, y) = (a.column(c).unwrap(), b.column(c).unwrap());
-        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // stresses against σ0 (the lateral ones are zero to the Newton tolerance 0.02 Pa)
+        let floor = if c.starts_with('s') { SIGMA0 } else { 0.0 };
+        let scale = y.iter().fold(floor, |m, v| m.max(v.abs()));
         for (i, (u, v)) in x.iter().zip(&y).enumerate() {
             assert!(
                 (u - v).abs() <= 1e-8 * scale,
