@@ -9,11 +9,11 @@
 use super::ledger::EnergyLedger;
 use super::mixed::{solve_step, SolverSettings, StepFailure, StepStart};
 use super::path::LoadingPath;
-use super::probe::StepProbe;
+use super::probe::{ProbeStep, StepProbe};
 use std::convert::Infallible;
 use std::ops::ControlFlow;
 use voidlab_kernels::error::MaterialError;
-use voidlab_kernels::material::Behaviour;
+use voidlab_kernels::material::{Behaviour, Increment};
 use voidlab_kernels::solvers::{illinois_keeping, Bracket};
 use voidlab_kernels::tensor::Mandel;
 
@@ -212,9 +212,13 @@ impl<B: Behaviour, P: StepProbe<B>> Ctx<'_, B, P> {
                     &sol.update,
                 );
                 stats.1 += sol.iterations;
+                let step = ProbeStep {
+                    start: &cur.state,
+                    increment: Increment::new(de, cur.time, dt),
+                };
                 let sample = self
                     .probe
-                    .sample(self.behaviour, &sol.update, &sol.tangents);
+                    .sample(self.behaviour, &step, &sol.update, &sol.tangents);
                 if dt > 0.0 {
                     let rate = de / dt;
                     cur.rate_slope = if cur.last_dt > 0.0 {
@@ -504,7 +508,13 @@ mod tests {
         type Sample = f64;
         const REQUEST: TangentRequest = TangentRequest::NONE;
         const TRACKS_ONSET: bool = true;
-        fn sample(&self, _: &Elastic, u: &Update<Mandel>, _: &TangentStore) -> f64 {
+        fn sample(
+            &self,
+            _: &Elastic,
+            _: &ProbeStep<'_, Mandel>,
+            u: &Update<Mandel>,
+            _: &TangentStore,
+        ) -> f64 {
             1.0 - u.state[0] / self.0
         }
         fn indicator(s: &f64) -> Option<f64> {
