@@ -39,15 +39,33 @@ pub struct BundledUmat {
 ///
 /// - `j2_fixture`: J2 plasticity with linear isotropic hardening, radial return and the
 ///   consistent tangent, in C (`crates/voidlab/fixtures/umat/j2_umat.c`), compiled by
-///   `crates/voidlab/build.rs`.
-pub const BUNDLED: &[BundledUmat] = &[BundledUmat {
-    name: "j2_fixture",
-    source: Bundled::SharedObject(env!("VOIDLAB_UMAT_J2_FIXTURE")),
-    state_length: Some(j2_fixture_state_length),
-    properties: Some((4, 6)),
-    properties_doc:
-        "[E, nu, sigma0, H, tangent (0 consistent, 1 elastic), largest |DSTRAN_i| (0: none)]",
-}];
+///   `crates/voidlab/build.rs`;
+/// - `voidlab_umat`: voidlab's own GTN kernel behind the UMAT interface of
+///   `crates/voidlab-umat` (`libvoidlab_umat.so`), called through the same `extern "C"`
+///   entry point `umat_` a finite-element code calls (PROPS and STATEV in
+///   docs/guides/fe-codes.md).
+pub const BUNDLED: &[BundledUmat] = &[
+    BundledUmat {
+        name: "j2_fixture",
+        source: Bundled::SharedObject(env!("VOIDLAB_UMAT_J2_FIXTURE")),
+        state_length: Some(j2_fixture_state_length),
+        properties: Some((4, 6)),
+        properties_doc:
+            "[E, nu, sigma0, H, tangent (0 consistent, 1 elastic), largest |DSTRAN_i| (0: none)]",
+    },
+    BundledUmat {
+        name: "voidlab_umat",
+        source: Bundled::Function(voidlab_umat::umat_),
+        state_length: Some(voidlab_umat_state_length),
+        properties: Some((13, 13)),
+        properties_doc: "[E, nu, sigma0, H, q1, q2, q3, f0, f_c, f_F, f_N, eps_N, s_N]",
+    },
+];
+
+/// voidlab's GTN UMAT: porosity, matrix plastic strain, the plastic strain (6), status.
+fn voidlab_umat_state_length(_ntens: usize) -> usize {
+    9
+}
 
 /// The J2 fixture's `STATEV`: p, then the plastic strain (NTENS components).
 fn j2_fixture_state_length(ntens: usize) -> usize {
