@@ -87,7 +87,9 @@ pub fn supports(spec: &MaterialSpec, name: &str, quantity: &str) -> Result<(), S
         Some("von_mises")
             if spec
                 .gtn()
-                .is_none_or(|p| p.porosity != 0.0 || p.nucleation.is_some()) =>
+                .is_none_or(|p| {
+                    p.porosity != 0.0 || p.nucleation.is_some() || p.stress_nucleation.is_some()
+                }) =>
         {
             Err(format!(
                 "formula {name} needs model = \"gtn\" with porosity = 0 and no nucleation (von Mises)"
@@ -207,7 +209,7 @@ pub fn evaluate(spec: &MaterialSpec, name: &str, quantity: &str, row: &Row) -> R
         }
         "von_mises_uniaxial_stress" => {
             let p = gtn_of(spec)?;
-            if p.porosity != 0.0 || p.nucleation.is_some() {
+            if p.porosity != 0.0 || p.nucleation.is_some() || p.stress_nucleation.is_some() {
                 return Err("needs porosity = 0 and no nucleation (von Mises)".into());
             }
             let (e, h, s0) = (p.elasticity.young(), p.hardening_modulus, p.yield_stress);
@@ -301,13 +303,17 @@ pub fn localization_residual_of_row(p: &GtnParameters, row: &Row) -> Option<f64>
 /// D_ep = C − (C:Q)⊗(Q:C)/(Q:C:Q + H_p)  loses ellipticity iff  H_p ≤ H_crit = max_n H(n)  (C.2)
 /// residual = (H_p − H_crit)/(Q:C:Q)     (> 0 stable, 0 at the onset)
 /// ```
-/// Returns `None` at an elastic or stress-free state, where Q is not defined by a plastic flow.
+/// Returns `None` at an elastic or stress-free state, where Q is not defined by a plastic flow,
+/// and for stress-controlled nucleation, whose rate term this form does not carry.
 pub fn gtn_localization_residual(
     p: &GtnParameters,
     stress: &tensor::Mandel,
     porosity: f64,
     matrix_plastic_strain: f64,
 ) -> Option<f64> {
+    if p.stress_nucleation.is_some() {
+        return None;
+    }
     let el = &p.elasticity;
     let sy = p.yield_stress + p.hardening_modulus * matrix_plastic_strain;
     let fs = effective_porosity(p, porosity);

@@ -2,7 +2,9 @@
 //! [`crate::report`]:
 //! - `free_surface_velocity.csv`: `cell_size,time,velocity` (SI), all levels stacked; a
 //!   velocity sweep adds a fourth column `impact_velocity`;
-//! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs;
+//! - `free_surface_velocity.png/.svg`: every level overlaid (the seed's Figure 1), t in µs,
+//!   each level's pullback minimum (the spall minimum of mpm::signal) marked by a point of
+//!   the series "spall minima";
 //! - `profiles.csv`: final-state `impact_velocity,cell_size,body,x,stress,porosity,
 //!   matrix_plastic_strain,failed,decohesion_dissipation,plastic_dissipation` per particle
 //!   (the last two in J/m²: the particle's shares of D_dec and D_pl; D_dec > 0 marks a started
@@ -65,16 +67,7 @@ pub fn write_outputs(
             title: "Free-surface velocity".into(),
             x_label: "time (µs)".into(),
             y_label: "free-surface velocity (m/s)".into(),
-            series: result
-                .levels
-                .iter()
-                .map(|l| {
-                    Series::line(
-                        label(result, l),
-                        l.free_surface.iter().map(|&(t, u)| (t * 1e6, u)).collect(),
-                    )
-                })
-                .collect(),
+            series: free_surface_series(result),
             log_x: false,
             log_y: false,
         },
@@ -150,6 +143,34 @@ pub fn write_outputs(
     Ok(Value::Array(
         levels.iter().map(LevelSummary::to_json).collect(),
     ))
+}
+
+/// The free-surface velocity of every level (t in µs), and the levels' pullback minima as
+/// one point series, `spall minima`, when any level has one.
+pub fn free_surface_series(result: &StudyResult) -> Vec<Series> {
+    let mut series: Vec<Series> = result
+        .levels
+        .iter()
+        .map(|l| {
+            Series::line(
+                label(result, l),
+                l.free_surface.iter().map(|&(t, u)| (t * 1e6, u)).collect(),
+            )
+        })
+        .collect();
+    let minima: Vec<(f64, f64)> = result
+        .levels
+        .iter()
+        .filter_map(|l| {
+            let s = &l.signal;
+            s.time_of_pullback.zip(s.pullback_velocity)
+        })
+        .map(|(t, u)| (t * 1e6, u))
+        .collect();
+    if !minima.is_empty() {
+        series.push(Series::points("spall minima", minima));
+    }
+    series
 }
 
 /// A scalar of a level, such as one term of its energy ledger.
@@ -282,6 +303,22 @@ mod tests {
             assert!(arr[0].get(key).is_some(), "{key}");
         }
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn free_surface_series_works() {
+        // An elastic study has no pullback: one line per level and no minima.
+        let mut r = study();
+        let s = free_surface_series(&r);
+        assert_eq!(s.len(), 2);
+        assert!(s.iter().all(|s| s.label != "spall minima"));
+        // A level with a pullback is marked at its minimum, in µs.
+        r.levels[1].signal.time_of_pullback = Some(2e-6);
+        r.levels[1].signal.pullback_velocity = Some(40.0);
+        let s = free_surface_series(&r);
+        assert_eq!(s.len(), 3);
+        assert_eq!(s[2].label, "spall minima");
+        assert_eq!(s[2].points, vec![(2.0, 40.0)]);
     }
 
     #[test]

@@ -686,6 +686,11 @@ impl<B: Behaviour, O: OnsetCriterion> Behaviour for Decohering<B, O> {
         &[DissipationChannel::Plastic, DissipationChannel::Decohesion]
     }
 
+    /// The bulk's: the waves before a crack opens run in the bulk.
+    fn spall_wave_speed(&self, density: f64) -> f64 {
+        self.bulk.spall_wave_speed(density)
+    }
+
     fn set_effective_length(&mut self, length: f64) {
         self.parameters.effective_length = length;
         self.bulk.set_effective_length(length);

@@ -114,6 +114,10 @@ pub struct GtnState {
     pub porosity: f64,
     /// True once the point has failed (see the module documentation).
     pub failed: bool,
+    /// History maximum Σ* of Σ = σ_y + σ_m over the nucleating steps (stress-controlled
+    /// nucleation, [`crate::gtn::StressNucleation`]); σ_0 in the virgin state. Other laws leave
+    /// it unchanged.
+    pub nucleation_stress: f64,
 }
 
 // An update is copied inline only up to 128 bytes (see `GtnState::stress`).
@@ -175,11 +179,15 @@ impl FromParameters for TvergaardNeedleman {
 
 impl FromParameters for NoNucleation {
     fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
-        match p.nucleation {
+        let fraction = p
+            .nucleation
+            .map(|n| n.volume_fraction)
+            .or(p.stress_nucleation.map(|n| n.volume_fraction));
+        match fraction {
             None => Ok(NoNucleation),
-            Some(n) => Err(ParameterError::new(
+            Some(f) => Err(ParameterError::new(
                 "volume_fraction",
-                n.volume_fraction,
+                f,
                 "absent for the instantiation without nucleation",
             )),
         }
@@ -188,9 +196,15 @@ impl FromParameters for NoNucleation {
 
 impl FromParameters for ChuNeedleman {
     fn from_parameters(p: &GtnParameters) -> Result<Self, ParameterError> {
-        match p.nucleation {
-            Some(n) => Ok(ChuNeedleman(n)),
-            None => Err(ParameterError::new(
+        match (p.nucleation, p.stress_nucleation) {
+            (Some(n), None) => Ok(ChuNeedleman::Strain(n)),
+            (None, Some(n)) => Ok(ChuNeedleman::Stress(n)),
+            (Some(_), Some(n)) => Err(ParameterError::new(
+                "mean_stress",
+                n.mean_stress,
+                "absent when mean_strain is given (one nucleation law)",
+            )),
+            (None, None) => Err(ParameterError::new(
                 "volume_fraction",
                 f64::NAN,
                 "present for the instantiation with nucleation",
@@ -295,6 +309,7 @@ where
                 matrix_plastic_strain: em.max(state.matrix_plastic_strain),
                 porosity: self.cap_porosity.max(state.porosity),
                 failed: true,
+                nucleation_stress: state.nucleation_stress,
             },
             plastic_dissipation: (0.5 * state.stress.dot(de) + released).max(0.0),
             decohesion_dissipation: 0.0,
@@ -330,6 +345,7 @@ where
                 matrix_plastic_strain: state.matrix_plastic_strain,
                 porosity: f,
                 failed: true,
+                nucleation_stress: state.nucleation_stress,
             },
             plastic_dissipation: stress.dot(&dep),
             decohesion_dissipation: 0.0,
@@ -360,6 +376,7 @@ where
             matrix_plastic_strain: 0.0,
             porosity: self.params.porosity,
             failed: false,
+            nucleation_stress: self.params.yield_stress,
         }
     }
 
@@ -414,6 +431,29 @@ where
             return Ok(self.fail(state, de, em_n));
         }
         let sy_n = self.hardening.flow_stress(p.yield_stress, em_n);
+        // Stress-controlled nucleation is a function of the history maximum Σ* of σ_y + σ_m:
+        // an elastic trial beyond Σ* nucleates F_σ(Σ_tr) − F_σ(Σ*) first, and the yield test
+        // sees that porosity (the nucleated voids can make the step plastic).
+        let stress_nucleating = N::ACTIVE && self.nucleation.stress_controlled() && sm_tr > 0.0;
+        let sigma_tr = sy_n + sm_tr;
+        let nucleated_tr = if stress_nucleating && sigma_tr > state.nucleation_stress {
+            self.nucleation.stress_primitive(sigma_tr)
+                - self.nucleation.stress_primitive(state.nucleation_stress)
+        } else {
+            0.0
+        };
+        // below the negligible fraction it is deferred (return_map::NEGLIGIBLE_NUCLEATION)
+        let beyond_maximum = nucleated_tr > return_map::NEGLIGIBLE_NUCLEATION;
+        let f_trial = if beyond_maximum {
+            f_n + nucleated_tr
+        } else {
+            f_n
+        };
+        let fs_trial = if !beyond_maximum {
+            fs_n
+        } else {
+            self.coalescence.effective(f_trial).0
+        };
         let (elastic, exp_pair) = trial_is_elastic(
             p.q1,
             p.q2,
@@ -421,12 +461,18 @@ where
             sm_tr,
             q_tr_squared / (sy_n * sy_n),
             sy_n,
-            fs_n,
+            fs_trial,
         );
         if elastic {
             tangents.fill(&self.stiffness);
             return Ok(Update::elastic(GtnState {
                 stress: stress_tr,
+                porosity: f_trial,
+                nucleation_stress: if beyond_maximum {
+                    sigma_tr
+                } else {
+                    state.nucleation_stress
+                },
                 ..*state
             }));
         }
@@ -441,6 +487,7 @@ where
             q: q_tr,
             em: em_n,
             f: f_n,
+            sigma_max: state.nucleation_stress,
             exp_pair,
         };
         let pl = match return_map::solve(self, &trial, tangents.consistent.is_some())? {
@@ -478,6 +525,11 @@ where
                     pl.f
                 },
                 failed: false,
+                nucleation_stress: if stress_nucleating && pl.nucleating {
+                    state.nucleation_stress.max(pl.sy + pl.sm)
+                } else {
+                    state.nucleation_stress
+                },
             },
             plastic_dissipation: pl.sm * pl.dev + pl.q * pl.deq,
             decohesion_dissipation: 0.0,
@@ -508,6 +560,25 @@ where
 
     fn dissipation_channels(&self) -> &'static [DissipationChannel] {
         &[DissipationChannel::Plastic]
+    }
+
+    /// The plastic wave speed of the matrix in uniaxial strain: a spall zone yields, so the
+    /// release from the peak and the tension up to the spall strength run on the plastic
+    /// branch (Kanel's form of the acoustic estimate).
+    ///
+    /// ```text
+    /// c = sqrt(M_p/ρ0),   M_p = K + (4/3) G H/(3G + H)     (= K, the bulk speed c_B, for H = 0)
+    /// ```
+    /// M_p is the uniaxial-strain slope of a dense J2 matrix with linear hardening H (a
+    /// compacted target has f ≈ 0); H ≤ −3G has no plastic wave and falls back to c_B.
+    fn spall_wave_speed(&self, density: f64) -> f64 {
+        let (k, g, h) = (self.bulk, self.shear, self.params.hardening_modulus);
+        let mp = if 3.0 * g + h > 0.0 {
+            k + 4.0 * g * h / (3.0 * (3.0 * g + h))
+        } else {
+            k
+        };
+        (mp.max(0.0) / density).sqrt()
     }
 
     fn failed(&self, state: &GtnState) -> bool {

@@ -48,10 +48,14 @@ fn require_plain(params: &GtnParameters, formula: &str) -> Result<(), ParameterE
             format!("[0, 0] (closed form {formula} is for a non-hardening matrix)"),
         ));
     }
-    if let Some(n) = params.nucleation {
+    if let Some(f) = params
+        .nucleation
+        .map(|n| n.volume_fraction)
+        .or(params.stress_nucleation.map(|n| n.volume_fraction))
+    {
         return Err(ParameterError::new(
             "volume_fraction",
-            n.volume_fraction,
+            f,
             format!("absent (closed form {formula} has no nucleation)"),
         ));
     }

@@ -33,7 +33,7 @@ mod yield_function;
 
 pub use behaviour::{FromParameters, Gtn, GtnState};
 pub use hardening::{HardeningLaw, LinearHardening, NoHardening};
-pub use parameters::{Coalescence, GtnParameters, Nucleation, PorosityUpdate};
+pub use parameters::{Coalescence, GtnParameters, Nucleation, PorosityUpdate, StressNucleation};
 pub use porosity::{
     effective_porosity, ultimate_porosity, ChuNeedleman, CoalescenceLaw, NoCoalescence,
     NoNucleation, NucleationLaw, TvergaardNeedleman, FAILURE_FRACTION,
@@ -104,7 +104,7 @@ where
     C: CoalescenceLaw + FromParameters + 'static,
     V: BehaviourVisitor,
 {
-    if params.nucleation.is_some() {
+    if params.nucleation.is_some() || params.stress_nucleation.is_some() {
         build::<H, C, ChuNeedleman, V>(params, visitor)
     } else {
         build::<H, C, NoNucleation, V>(params, visitor)
@@ -189,6 +189,7 @@ mod tests {
                 matrix_plastic_strain: 0.0,
                 porosity: 0.01,
                 failed: false,
+                nucleation_stress: 2.07e8,
             },
         );
         assert!((yf - (2.0 * 0.01 - 1.0 - 1e-4)).abs() < 1e-15);

@@ -52,6 +52,26 @@ pub struct Nucleation {
     pub deviation: f64,
 }
 
+/// Chu–Needleman stress-controlled nucleation (Chu & Needleman 1980; Needleman & Tvergaard
+/// 1984), active in tensile steps only (σ_m,tr > 0), as the strain-controlled law.
+///
+/// ```text
+/// ḟ_nucl = B(Σ) Σ̇,   Σ = σ_y + σ_m,   B(Σ) = f_N/(s_N √(2π)) exp(−½ ((Σ − σ_N)/s_N)²)
+/// only while Σ exceeds its history maximum Σ*:   Δf_nucl = F(Σ_{n+1}) − F(Σ*_n),
+/// F(Σ) = (f_N/2) erf((Σ − σ_N)/(s_N √2)),   Σ*_0 = σ_0 (the stress-free state)
+/// ```
+/// The nucleated fraction is a function of the history maximum Σ*, so it is integrated
+/// exactly by any step size, and a stress cycle below Σ* nucleates nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StressNucleation {
+    /// Volume fraction of void-nucleating particles f_N.
+    pub volume_fraction: f64,
+    /// Mean nucleation stress σ_N (Pa), on Σ = σ_y + σ_m.
+    pub mean_stress: f64,
+    /// Standard deviation s_N (Pa, > 0).
+    pub deviation: f64,
+}
+
 /// All parameters of the GTN model (SI units).
 ///
 /// ```text
@@ -76,8 +96,10 @@ pub struct GtnParameters {
     pub porosity: f64,
     /// Optional coalescence (f*); `None` means f* = f.
     pub coalescence: Option<Coalescence>,
-    /// Optional nucleation; `None` means no nucleation.
+    /// Optional strain-controlled nucleation; `None` means none.
     pub nucleation: Option<Nucleation>,
+    /// Optional stress-controlled nucleation (exclusive with `nucleation`); `None` means none.
+    pub stress_nucleation: Option<StressNucleation>,
     /// Growth-term integration.
     pub porosity_update: PorosityUpdate,
 }
@@ -109,6 +131,7 @@ impl GtnParameters {
             porosity,
             coalescence: None,
             nucleation: None,
+            stress_nucleation: None,
             porosity_update: PorosityUpdate::Exponential,
         }
     }
@@ -117,7 +140,8 @@ impl GtnParameters {
     ///
     /// ```text
     /// σ_0 > 0, H finite, q1 > 0, q2 > 0, 0 < q3 ≤ q1², 0 ≤ f_0 < f_u,
-    /// 0 ≤ f_c < f_F, f_c ≤ 1, f_F ≤ 1, f_N ≥ 0, ε_N finite, s_N > 0
+    /// 0 ≤ f_c < f_F, f_c ≤ 1, f_F ≤ 1, f_N ≥ 0, ε_N finite, s_N > 0,
+    /// stress control: 0 ≤ f_N < 1, σ_N finite, s_N > 0, and not both nucleation laws
     /// ```
     pub fn validate(&self) -> Result<(), ParameterError> {
         let inf = f64::INFINITY;
@@ -176,6 +200,18 @@ impl GtnParameters {
         if let Some(n) = &self.nucleation {
             check_range("volume_fraction", n.volume_fraction, 0.0, true, 1.0, false)?;
             check_range("mean_strain", n.mean_strain, -inf, false, inf, false)?;
+            check_range("deviation", n.deviation, 0.0, false, inf, false)?;
+        }
+        if let Some(n) = &self.stress_nucleation {
+            if self.nucleation.is_some() {
+                return Err(ParameterError::new(
+                    "mean_stress",
+                    n.mean_stress,
+                    "absent when mean_strain is given (one nucleation law: strain- or stress-controlled)",
+                ));
+            }
+            check_range("volume_fraction", n.volume_fraction, 0.0, true, 1.0, false)?;
+            check_range("mean_stress", n.mean_stress, -inf, false, inf, false)?;
             check_range("deviation", n.deviation, 0.0, false, inf, false)?;
         }
         Ok(())

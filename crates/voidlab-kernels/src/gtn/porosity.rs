@@ -4,7 +4,7 @@
 //! An absent effect is a zero-sized type whose methods are constants, so the return map
 //! instantiated with it contains no coalescence or nucleation code at all.
 
-use super::parameters::{Coalescence, GtnParameters, Nucleation};
+use super::parameters::{Coalescence, GtnParameters, Nucleation, StressNucleation};
 
 /// Fraction of f_u that f* may reach inside the return map; beyond it the point has failed.
 ///
@@ -117,16 +117,32 @@ impl CoalescenceLaw for TvergaardNeedleman {
     }
 }
 
-/// A strain-controlled nucleation law (theory A.4).
+/// A nucleation law (theory A.4): strain-controlled (a rate in ε_M) or stress-controlled (a
+/// primitive in Σ = σ_y + σ_m, see [`StressNucleation`]).
 pub trait NucleationLaw: Copy + Clone + std::fmt::Debug + Send + Sync + 'static {
     /// Whether nucleation is present (compile-time constant).
     const ACTIVE: bool;
-    /// Rate A(ε_M) = dF/dε_M.
+    /// Rate A(ε_M) = dF/dε_M (0 for a stress-controlled law).
     fn rate(&self, em: f64) -> f64;
     /// dA/dε_M.
     fn rate_derivative(&self, em: f64) -> f64;
     /// Primitive F(ε_M), so that the nucleated fraction is F(ε_M) − F(ε_M,n).
     fn primitive(&self, em: f64) -> f64;
+    /// Whether the law is controlled by Σ = σ_y + σ_m instead of ε_M.
+    #[inline(always)]
+    fn stress_controlled(&self) -> bool {
+        false
+    }
+    /// Stress-controlled rate B(Σ) = dF_σ/dΣ (0 for a strain-controlled law).
+    #[inline(always)]
+    fn stress_rate(&self, _sigma: f64) -> f64 {
+        0.0
+    }
+    /// Stress-controlled primitive F_σ(Σ): the nucleated fraction is F_σ(Σ) − F_σ(Σ*).
+    #[inline(always)]
+    fn stress_primitive(&self, _sigma: f64) -> f64 {
+        0.0
+    }
 }
 
 /// No nucleation.
@@ -149,35 +165,76 @@ impl NucleationLaw for NoNucleation {
     }
 }
 
-/// Chu–Needleman Gaussian nucleation controlled by ε_M (theory A.4).
+/// Chu–Needleman Gaussian nucleation, controlled by ε_M (theory A.4) or by Σ = σ_y + σ_m
+/// (Chu & Needleman 1980, the stress-controlled form).
 ///
 /// ```text
-/// A(ε_M) = f_N/(s_N √(2π)) exp(−½ z²),  z = (ε_M − ε_N)/s_N,  dA/dε_M = −A z/s_N,
-/// F(ε_M) = (f_N/2) erf(z/√2)
+/// strain:  A(ε_M) = f_N/(s_N √(2π)) exp(−½ z²),  z = (ε_M − ε_N)/s_N,  dA/dε_M = −A z/s_N,
+///          F(ε_M) = (f_N/2) erf(z/√2)
+/// stress:  B(Σ) = f_N/(s_N √(2π)) exp(−½ z²),    z = (Σ − σ_N)/s_N,
+///          F_σ(Σ) = (f_N/2) erf(z/√2)
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ChuNeedleman(pub Nucleation);
+pub enum ChuNeedleman {
+    /// Strain-controlled.
+    Strain(Nucleation),
+    /// Stress-controlled.
+    Stress(StressNucleation),
+}
+
+/// The Gaussian density f_N/(s √(2π)) exp(−½ ((x − m)/s)²) and its primitive (f_N/2) erf(·).
+#[inline]
+fn gaussian(fraction: f64, mean: f64, deviation: f64, x: f64) -> (f64, f64) {
+    let z = (x - mean) / deviation;
+    (
+        fraction / (deviation * (2.0 * std::f64::consts::PI).sqrt()) * (-0.5 * z * z).exp(),
+        0.5 * fraction * libm::erf(z / std::f64::consts::SQRT_2),
+    )
+}
 
 impl NucleationLaw for ChuNeedleman {
     const ACTIVE: bool = true;
     #[inline]
     fn rate(&self, em: f64) -> f64 {
-        let n = &self.0;
-        let z = (em - n.mean_strain) / n.deviation;
-        n.volume_fraction / (n.deviation * (2.0 * std::f64::consts::PI).sqrt())
-            * (-0.5 * z * z).exp()
+        match self {
+            Self::Strain(n) => gaussian(n.volume_fraction, n.mean_strain, n.deviation, em).0,
+            Self::Stress(_) => 0.0,
+        }
     }
     #[inline]
     fn rate_derivative(&self, em: f64) -> f64 {
-        let n = &self.0;
-        let z = (em - n.mean_strain) / n.deviation;
-        -self.rate(em) * z / n.deviation
+        match self {
+            Self::Strain(n) => {
+                let z = (em - n.mean_strain) / n.deviation;
+                -self.rate(em) * z / n.deviation
+            }
+            Self::Stress(_) => 0.0,
+        }
     }
     #[inline]
     fn primitive(&self, em: f64) -> f64 {
-        let n = &self.0;
-        let z = (em - n.mean_strain) / n.deviation;
-        0.5 * n.volume_fraction * libm::erf(z / std::f64::consts::SQRT_2)
+        match self {
+            Self::Strain(n) => gaussian(n.volume_fraction, n.mean_strain, n.deviation, em).1,
+            Self::Stress(_) => 0.0,
+        }
+    }
+    #[inline]
+    fn stress_controlled(&self) -> bool {
+        matches!(self, Self::Stress(_))
+    }
+    #[inline]
+    fn stress_rate(&self, sigma: f64) -> f64 {
+        match self {
+            Self::Stress(n) => gaussian(n.volume_fraction, n.mean_stress, n.deviation, sigma).0,
+            Self::Strain(_) => 0.0,
+        }
+    }
+    #[inline]
+    fn stress_primitive(&self, sigma: f64) -> f64 {
+        match self {
+            Self::Stress(n) => gaussian(n.volume_fraction, n.mean_stress, n.deviation, sigma).1,
+            Self::Strain(_) => 0.0,
+        }
     }
 }
 
@@ -221,7 +278,7 @@ mod tests {
 
     #[test]
     fn chu_needleman_works() {
-        let law = ChuNeedleman(Nucleation {
+        let law = ChuNeedleman::Strain(Nucleation {
             volume_fraction: 0.04,
             mean_strain: 0.3,
             deviation: 0.1,
@@ -239,6 +296,34 @@ mod tests {
             0.04,
             max_relative = 1e-12
         );
+        assert!(!law.stress_controlled());
+        assert_eq!(
+            (law.stress_rate(1e9), law.stress_primitive(1e9)),
+            (0.0, 0.0)
+        );
+        // stress control: F_σ' = B by central differences, total f_N
+        let law = ChuNeedleman::Stress(StressNucleation {
+            volume_fraction: 0.04,
+            mean_stress: 1.2e9,
+            deviation: 0.1e9,
+        });
+        assert!(law.stress_controlled());
+        for s in [0.9e9, 1.1e9, 1.2e9, 1.45e9] {
+            let h = 1e3;
+            let fd = (law.stress_primitive(s + h) - law.stress_primitive(s - h)) / (2.0 * h);
+            assert_relative_eq!(fd, law.stress_rate(s), max_relative = 1e-7);
+        }
+        assert_relative_eq!(
+            law.stress_rate(1.2e9),
+            0.04 / (0.1e9 * (2.0 * std::f64::consts::PI).sqrt()),
+            max_relative = 1e-14
+        );
+        assert_relative_eq!(
+            law.stress_primitive(1e11) - law.stress_primitive(-1e11),
+            0.04,
+            max_relative = 1e-12
+        );
+        assert_eq!((law.rate(0.3), law.primitive(0.3)), (0.0, 0.0));
     }
 
     #[test]

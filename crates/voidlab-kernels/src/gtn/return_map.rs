@@ -63,6 +63,11 @@ const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// Nucleation acts only in tensile steps, where f ≥ f_n, so it never meets the ln f branch.
 const LOG_POROSITY_FRACTION: f64 = 0.5;
 
+/// Stress-controlled nucleation below this porosity in a step is deferred (see [`solve`]):
+/// the Gaussian tail of F_σ is resolved only to ~f_N ε there, and a point at f = 0 would
+/// otherwise carry voids of 1e-18 whose growth is pure rounding.
+pub(crate) const NEGLIGIBLE_NUCLEATION: f64 = 1e-15;
+
 /// The elastic trial state of a step.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Trial {
@@ -74,6 +79,8 @@ pub(crate) struct Trial {
     pub em: f64,
     /// f_n.
     pub f: f64,
+    /// Σ*_n, the history maximum of σ_y + σ_m (stress-controlled nucleation only).
+    pub sigma_max: f64,
     /// e^{±x} at x = 3 q2 σ_m,tr/(2σ_y,n), where the elastic test evaluated them.
     pub exp_pair: Option<ExpPair>,
 }
@@ -112,6 +119,9 @@ pub(crate) struct Plastic {
     pub kappa: f64,
     /// Whether nucleation acted in this step (tensile steps only).
     pub nucleating: bool,
+    /// Stress-controlled nucleation rate B(Σ_{n+1}) when Σ_{n+1} is the new history maximum
+    /// (the rate the continuum tangent continues with), else 0.
+    pub stress_rate: f64,
     /// `[[dΔε_v/dσ_m,tr, dΔε_v/dq_tr], [dΔε_q/dσ_m,tr, dΔε_q/dq_tr]]` (theory A.6), if requested.
     pub sensitivity: Option<[[f64; 2]; 2]>,
 }
@@ -280,7 +290,19 @@ where
 {
     // Nucleation acts in tensile steps only (σ_m,tr > 0, theory A.4's documented option):
     // voids nucleated under compression would be closed by the same step.
-    let nucleating = N::ACTIVE && trial.sm > 0.0;
+    // Stress control: the nucleation a step can bring is about F_σ(Σ_tr) − F_σ(Σ*), with
+    // Σ_tr = σ_y(ε_M,n) + σ_m,tr (Σ_{n+1} ≤ Σ_tr without hardening, since Δε_v ≥ 0 in
+    // tension). Below NEGLIGIBLE_NUCLEATION the step is solved without it; Σ* then stays, so
+    // the fraction is deferred to a later step, not lost.
+    let negligible = N::ACTIVE && model.nucleation.stress_controlled() && {
+        let sy = model
+            .hardening
+            .flow_stress(model.params.yield_stress, trial.em);
+        model.nucleation.stress_primitive(sy + trial.sm)
+            - model.nucleation.stress_primitive(trial.sigma_max)
+            <= NEGLIGIBLE_NUCLEATION
+    };
+    let nucleating = N::ACTIVE && trial.sm > 0.0 && !negligible;
     if !nucleating && trial.f == 0.0 {
         // Without nucleation f ≡ 0 solves the growth ODE exactly; the implicit system also
         // admits a spurious f > 0 root for large steps, so take the von Mises branch directly.
@@ -770,6 +792,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             fs,
             kappa,
             nucleating: false,
+            stress_rate: 0.0,
             sensitivity,
         })
     }
@@ -1117,23 +1140,41 @@ where
         f64::INFINITY
     };
     let f_nucl_n = model.nucleation.primitive(trial.em);
+    let stress_control = model.nucleation.stress_controlled();
+    let f_sigma_n = model.nucleation.stress_primitive(trial.sigma_max);
     let dev_lo = (trial.sm / k).min(0.0);
     let dev_hi = (trial.sm / k).max(0.0);
 
-    // nucleated fraction ΔF(ε_M) and dΔF/dε_M of the chosen update
-    let nucleated = |em: f64| -> (f64, f64) {
+    // nucleated fraction ΔF(Δε_v, ε_M) of the chosen update with dΔF/dΔε_v and dΔF/dε_M:
+    //   strain control:  F(ε_M) − F(ε_M,n)  (exponential)  or  A(ε_M)(ε_M − ε_M,n)  (BE)
+    //   stress control:  F_σ(Σ) − F_σ(Σ*) if Σ = σ_y(ε_M) + σ_m,tr − K Δε_v > Σ*, else 0
+    //                    (exact in both updates: F_σ is a function of the maximum)
+    let nucleated = |dev: f64, em: f64| -> (f64, f64, f64) {
         if !nucleating {
-            return (0.0, 0.0);
+            return (0.0, 0.0, 0.0);
+        }
+        if stress_control {
+            let sigma = model.hardening.flow_stress(p.yield_stress, em) + trial.sm - k * dev;
+            if sigma <= trial.sigma_max {
+                return (0.0, 0.0, 0.0);
+            }
+            let b = model.nucleation.stress_rate(sigma);
+            return (
+                model.nucleation.stress_primitive(sigma) - f_sigma_n,
+                -k * b,
+                h * b,
+            );
         }
         match update {
             PorosityUpdate::Exponential => (
                 model.nucleation.primitive(em) - f_nucl_n,
+                0.0,
                 model.nucleation.rate(em),
             ),
             PorosityUpdate::BackwardEuler => {
                 let a = model.nucleation.rate(em);
                 let dem = em - trial.em;
-                (a * dem, a + model.nucleation.rate_derivative(em) * dem)
+                (a * dem, 0.0, a + model.nucleation.rate_derivative(em) * dem)
             }
         }
     };
@@ -1154,18 +1195,24 @@ where
     let eval_with = |y: &Vector3<f64>, f_given: Option<f64>| -> Eval {
         let (dev, deq, em) = (y[0], y[1], y[2]);
         let sy = model.hardening.flow_stress(p.yield_stress, em);
-        let (nuc, dnuc) = nucleated(em);
-        let (f_explicit, f_dev) = explicit_porosity(update, trial.f, nuc, dev);
+        let (nuc, dnuc_dev, dnuc_em) = nucleated(dev, em);
+        let (f_explicit, f_dev_growth) = explicit_porosity(update, trial.f, nuc, dev);
         let f = f_given.unwrap_or(f_explicit);
-        let f_em = match update {
-            PorosityUpdate::Exponential => dnuc,
-            PorosityUpdate::BackwardEuler => dnuc / (1.0 + dev),
+        // ∂f/∂ΔF of the update: 1 (exponential) or 1/(1 + Δε_v) (backward Euler)
+        let f_nuc = match update {
+            PorosityUpdate::Exponential => 1.0,
+            PorosityUpdate::BackwardEuler => 1.0 / (1.0 + dev),
         };
+        let f_dev = f_dev_growth + f_nuc * dnuc_dev;
+        let f_em = f_nuc * dnuc_em;
+        // ∂f/∂σ_m,tr at fixed (Δε_v, ε_M): stress-controlled nucleation only (dΔF/dσ_m,tr =
+        // −(dΔF/dΔε_v)/K)
+        let f_smtr = -f_nuc * dnuc_dev / k;
         let (fs, kappa) = model.coalescence.effective(f.max(0.0));
-        let (kd, ke) = if f > 0.0 {
-            (kappa * f_dev, kappa * f_em)
+        let (kd, ke, ks) = if f > 0.0 {
+            (kappa * f_dev, kappa * f_em, kappa * f_smtr)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, 0.0)
         };
         let sm = trial.sm - k * dev;
         let q = (trial.q - 3.0 * g * deq).max(0.0);
@@ -1186,7 +1233,7 @@ where
                     -1.5 * q2 * yr.terms.s_hat - 3.0 * g * yr.d1[1],
                     yr.d1[2] * h + yr.d1[3] * ke,
                 ],
-                [yr.d1[0], yr.d1[1]],
+                [yr.d1[0] + yr.d1[3] * ks, yr.d1[1]],
             )
         };
         #[rustfmt::skip]
@@ -1199,8 +1246,8 @@ where
         #[rustfmt::skip]
         let b = Matrix3x2::new(
             b1[0], b1[1],
-            yr.d2[0], yr.d2[1],
-            -dev / sy, -deq / sy,
+            yr.d2[0] + yr.d2[3] * ks, yr.d2[1],
+            -dev / sy - f_smtr * dem, -deq / sy,
         );
         Eval {
             r: Vector3::new(r1, yr.r2_log(), r3),
@@ -1280,7 +1327,7 @@ where
                     yn[1].clamp(0.0, deq_max)
                 };
                 yn[2] = yn[2].clamp(trial.em, em_max);
-                let nuc = nucleated(yn[2]).0;
+                let nuc = nucleated(yn[0], yn[2]).0;
                 let mut f_carried = None;
                 if log_f {
                     let f_new = log_step(f_old, alpha * step[0]).min(model.cap_porosity);
@@ -1362,7 +1409,7 @@ where
         // fails, the clamped iterate (within tolerance) is kept.
         let em = y0[2];
         let sy = model.hardening.flow_stress(p.yield_stress, em);
-        let sys = Reduced::new(model, trial, sy, nucleated(em).0);
+        let sys = Reduced::new(model, trial, sy, nucleated(y0[0], em).0);
         if let Some((dev, deq, e)) =
             bracket_reduced(&sys).and_then(|(dev, deq)| sys.newton(dev, deq).ok())
         {
@@ -1468,6 +1515,14 @@ where
         fs: e.fs,
         kappa: e.kappa,
         nucleating,
+        stress_rate: {
+            let sigma = e.sy + trial.sm - k * y[0];
+            if nucleating && stress_control && sigma > trial.sigma_max {
+                model.nucleation.stress_rate(sigma)
+            } else {
+                0.0
+            }
+        },
         sensitivity,
     }))
 }
@@ -1534,6 +1589,7 @@ fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool) -> Option<
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([
             [0.0, 0.0],
             [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
@@ -1620,6 +1676,7 @@ fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Dilute {
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([
             [dev_dc * dc_dsm, dev_dc * growth / three_g],
             [0.0, 1.0 / three_g],
@@ -1714,6 +1771,7 @@ where
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: want.then_some(sens),
     }))
 }
@@ -1742,14 +1800,37 @@ where
         let sy = model.hardening.flow_stress(p.yield_stress, em);
         let nucleated = match p.porosity_update {
             _ if !nucleating => 0.0,
+            _ if model.nucleation.stress_controlled() => 0.0,
             PorosityUpdate::Exponential => {
                 model.nucleation.primitive(em) - model.nucleation.primitive(trial.em)
             }
             PorosityUpdate::BackwardEuler => model.nucleation.rate(em) * (em - trial.em),
         };
-        let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
+        let Ok(Return::Plastic(mut pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
             return None;
         };
+        if nucleating && model.nucleation.stress_controlled() {
+            // ΔF(Σ) at the reduced return's σ_m, by fixed-point iteration on ΔF
+            let f_sigma_n = model.nucleation.stress_primitive(trial.sigma_max);
+            let mut previous = 0.0;
+            for _ in 0..50 {
+                let sigma = sy + pr.sm;
+                let nucleated = if sigma > trial.sigma_max {
+                    model.nucleation.stress_primitive(sigma) - f_sigma_n
+                } else {
+                    0.0
+                };
+                if (nucleated - previous).abs() <= 1e-14 * (nucleated.abs() + trial.f) {
+                    break;
+                }
+                previous = nucleated;
+                let Ok(Return::Plastic(next)) = solve_reduced(model, trial, sy, nucleated, false)
+                else {
+                    return None;
+                };
+                pr = next;
+            }
+        }
         // not clamped to the softening bound: a clamped G(ε_M,max) = ε_M,max would be a false
         // root of g there (a 20,000-case property run found a step that Newton then could not
         // solve, `NotConverged` instead of `NoSolution`)
@@ -1930,6 +2011,7 @@ where
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([[0.0, 0.0], [0.0, 1.0 / stiffness]]),
     }))
 }
@@ -1958,6 +2040,7 @@ mod tests {
             q: sy * (d.max(0.0).sqrt() + over),
             em: 0.0,
             f,
+            sigma_max: sy,
             exp_pair: None,
         }
     }

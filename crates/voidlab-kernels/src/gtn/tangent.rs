@@ -72,11 +72,15 @@ pub(crate) fn consistent_tangent(
 /// Continuum (rate) tangent at the end of a plastic step (theory A.7).
 ///
 /// ```text
-/// Q = Φ_q N + (Φ_m/3) I,   C:Q = 2G Φ_q N + K Φ_m I,   Q:C:Q = 3G Φ_q² + K Φ_m²
-/// H_p = −[ Φ_σy σ_y' (qΦ_q + σ_mΦ_m)/((1−f)σ_y)
-///          + Φ_f* κ ((1−f)Φ_m + A (qΦ_q + σ_mΦ_m)/((1−f)σ_y)) ]
-/// D_ep = C − (C:Q)⊗(Q:C)/(Q:C:Q + H_p)
+/// Q = Φ_q N + (Φ_m/3) I,   C:Q = 2G Φ_q N + K Φ_m I,   Q:C:Q = 3G Φ_q² + K Φ_m²,
+/// m_M = (qΦ_q + σ_mΦ_m)/((1−f)σ_y)                       (ε̇_M = λ̇ m_M)
+/// H_p = −[ Φ_σy σ_y' m_M + Φ_f* κ ((1−f)Φ_m + A m_M + B (σ_y' m_M − K Φ_m)) ]
+/// D_ep = C − (C:Q)⊗(Q:C + Φ_f* κ B K I)/(Q:C:Q + H_p)
 /// ```
+/// A is the strain-controlled rate, B the stress-controlled one (Chu & Needleman 1980:
+/// ḟ_nucl = B (σ̇_y + σ̇_m) with σ̇_m = K (tr ε̇ − λ̇ Φ_m)), which is nonzero only while Σ is at
+/// its maximum; its K tr ε̇ part makes D_ep unsymmetric. The consistency condition
+/// Q:σ̇ + Φ_σy σ̇_y + Φ_f* κ ḟ = 0 gives λ̇ and hence D_ep.
 /// All Φ derivatives are divided by S (D_ep is invariant under Q → Q/S, H_p → H_p/S²).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn continuum_tangent<N: NucleationLaw>(
@@ -109,12 +113,14 @@ pub(crate) fn continuum_tangent<N: NucleationLaw>(
     } else {
         0.0
     };
-    let f_rate = (1.0 - pl.f) * phi_m + a * em_rate;
+    let b = if pl.nucleating { pl.stress_rate } else { 0.0 };
+    let f_rate = (1.0 - pl.f) * phi_m + a * em_rate + b * (hardening_modulus * em_rate - k * phi_m);
     let hp = -(phi_sy * hardening_modulus * em_rate + phi_fs * pl.kappa * f_rate);
     let i = tensor::identity();
     let cq = 2.0 * g * phi_q * n + k * phi_m * i;
     let qcq = 3.0 * g * phi_q * phi_q + k * phi_m * phi_m;
-    let d = stiffness - cq * cq.transpose() / (qcq + hp);
+    let qc = cq + (phi_fs * pl.kappa * b * k) * i;
+    let d = stiffness - cq * qc.transpose() / (qcq + hp);
     if d.iter().all(|v| v.is_finite()) {
         Ok(d)
     } else {

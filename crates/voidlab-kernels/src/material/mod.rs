@@ -355,6 +355,17 @@ pub trait Behaviour: Send + Sync {
         self.elasticity().stored_energy(&self.stress(state))
     }
 
+    /// Wave speed c of the acoustic spall estimate σ = ½ ρ0 c Δu_fs (theory E.4): the speed
+    /// at which the release from the peak and the tension up to the spall strength travel in
+    /// uniaxial strain.
+    ///
+    /// ```text
+    /// c = c_L = sqrt(M/ρ0)   (an elastic bulk, the default)
+    /// ```
+    fn spall_wave_speed(&self, density: f64) -> f64 {
+        self.elasticity().longitudinal_wave_speed(density)
+    }
+
     /// Sets the element length `L_e = V/A` of a behaviour that depends on it (decohesion,
     /// theory D.1); others ignore it. The MPM sets it per level from the particle size.
     fn set_effective_length(&mut self, _length: f64) {}

@@ -282,6 +282,10 @@ impl<B: Behaviour> Behaviour for Substepped<B> {
         self.inner.stored_energy(state)
     }
 
+    fn spall_wave_speed(&self, density: f64) -> f64 {
+        self.inner.spall_wave_speed(density)
+    }
+
     fn set_effective_length(&mut self, length: f64) {
         self.inner.set_effective_length(length);
     }

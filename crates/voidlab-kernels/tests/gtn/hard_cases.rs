@@ -77,6 +77,7 @@ impl BehaviourVisitor for Run {
                 matrix_plastic_strain: b.variable(&s, 1),
                 porosity: b.variable(&s, 0),
                 failed: b.failed(&s),
+                nucleation_stress: 0.0,
             });
         }
         out
@@ -188,6 +189,7 @@ fn coalescence_to_failure_and_beyond_works() {
                         matrix_plastic_strain: b.variable(&s, 1),
                         porosity: b.variable(&s, 0),
                         failed: b.failed(&s),
+                        nucleation_stress: 0.0,
                     },
                     u.plastic_dissipation,
                 ));
@@ -382,6 +384,7 @@ fn mpm_nucleation_state() -> GtnState {
         matrix_plastic_strain: 0.10561419606012401,
         porosity: 4.704274480466307e-6,
         failed: false,
+        nucleation_stress: 0.0,
     }
 }
 
@@ -494,6 +497,7 @@ fn nucleation_near_closed_voids_scan_works() {
                         matrix_plastic_strain: em,
                         porosity: f,
                         failed: false,
+                        nucleation_stress: 0.0,
                     };
                     let s = onto_surface(&p, start);
                     for j in 0..=10 {

@@ -6,4 +6,5 @@ mod closed_form;
 mod hard_cases;
 mod mfront;
 mod properties;
+mod stress_nucleation;
 mod tangent;

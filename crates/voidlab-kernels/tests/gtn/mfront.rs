@@ -42,6 +42,7 @@ fn mfront_params() -> GtnParameters {
             failure_porosity: 0.10,
         }),
         nucleation: None,
+        stress_nucleation: None,
         porosity_update: PorosityUpdate::BackwardEuler,
     }
 }

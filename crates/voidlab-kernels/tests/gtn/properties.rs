@@ -130,6 +130,7 @@ impl BehaviourVisitor for Check {
             matrix_plastic_strain: b.variable(s, 1),
             porosity: b.variable(s, 0),
             failed: b.failed(s),
+            nucleation_stress: 0.0,
         };
         for de in self.preload.iter().chain(std::iter::once(&self.step)) {
             // NaN-filled slots: a requested tangent that the update forgets to write fails below

@@ -53,6 +53,20 @@ impl Profile {
     pub fn separated_cracks(&self) -> usize {
         self.crack_separated.iter().filter(|&&c| c).count()
     }
+
+    /// Separation planes: the places where the bar is cut.
+    ///
+    /// ```text
+    /// planes = maximal runs of adjacent particles of one body whose cracks have separated
+    /// ```
+    /// Why runs: with GIMP the particles of a cell share its strain, so a plane may open in
+    /// two or three neighbouring particles at once; it is still one cut of the bar.
+    pub fn separation_planes(&self) -> usize {
+        let sep = |i: usize| self.crack_separated.get(i).copied().unwrap_or(false);
+        (0..self.crack_separated.len())
+            .filter(|&i| sep(i) && (i == 0 || !sep(i - 1) || self.body[i - 1] != self.body[i]))
+            .count()
+    }
 }
 
 /// The result of one level (one cell size, one impact velocity).
@@ -94,6 +108,8 @@ pub struct LevelResult {
     /// Particles whose crack has separated fully by the end time
     /// ([`Profile::separated_cracks`]); a started crack that has not separated is partial.
     pub separated_cracks: usize,
+    /// Separation planes by the end time ([`Profile::separation_planes`]).
+    pub separation_planes: usize,
     /// Final-state profiles.
     pub profile: Profile,
 }
@@ -185,12 +201,15 @@ pub fn run_level<B: Behaviour>(
     }
     let ledger = sim.ledger();
     max_error = max_error.max(ledger.error());
-    let wave_speed = sim.wave_speed();
-    let signal = analyse(&record, density, wave_speed).ok_or(MpmError::NonFinite {
-        cell_size,
-        time: sim.time,
-        what: "free-surface record",
-    })?;
+    // the earliest return of a wave reflected at the target's impact face (signal.rs)
+    let echo_time = 3.0 * scene.target_thickness / sim.wave_speed();
+    let spall_wave_speed = behaviour.spall_wave_speed(density);
+    let signal =
+        analyse(&record, density, spall_wave_speed, echo_time).ok_or(MpmError::NonFinite {
+            cell_size,
+            time: sim.time,
+            what: "free-surface record",
+        })?;
     let p = &sim.particles;
     let b = sim.behaviour();
     // the variables the profiles show, by name (absent ones are 0)
@@ -235,6 +254,7 @@ pub fn run_level<B: Behaviour>(
         interface_gap: sim.interface_gap(),
         started_cracks: profile.started_cracks(),
         separated_cracks: profile.separated_cracks(),
+        separation_planes: profile.separation_planes(),
         profile,
     })
     .map(|mut r| {
@@ -358,6 +378,17 @@ mod tests {
         assert_eq!(
             (profile.started_cracks(), profile.separated_cracks()),
             (3, 1)
+        );
+        assert_eq!(profile.separation_planes(), 1);
+        // two runs of separated particles, one split by the body boundary: three planes
+        let planes = Profile {
+            body: vec![0, 0, 1, 1, 1, 1],
+            crack_separated: vec![false, true, true, false, true, true],
+            ..Profile::default()
+        };
+        assert_eq!(
+            (planes.separated_cracks(), planes.separation_planes()),
+            (4, 3)
         );
         // the band is f > 2 f_0 = 0.02: the last two particles
         assert_eq!(localized_plastic_dissipation(&profile, 0.01), 12.0);

@@ -16,7 +16,9 @@ use voidlab_kernels::decohesion::{
 use voidlab_kernels::elastic::Elastic;
 use voidlab_kernels::elasticity::IsotropicElasticity;
 use voidlab_kernels::error::ParameterError;
-use voidlab_kernels::gtn::{self, Coalescence, GtnParameters, Nucleation, PorosityUpdate};
+use voidlab_kernels::gtn::{
+    self, Coalescence, GtnParameters, Nucleation, PorosityUpdate, StressNucleation,
+};
 use voidlab_kernels::material::substep::Substepped;
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
 
@@ -106,7 +108,9 @@ impl MaterialSpec {
 pub fn parameter_key(name: &str) -> String {
     match name {
         "critical_porosity" | "failure_porosity" => format!("material.coalescence.{name}"),
-        "volume_fraction" | "mean_strain" | "deviation" => format!("material.nucleation.{name}"),
+        "volume_fraction" | "mean_strain" | "mean_stress" | "deviation" => {
+            format!("material.nucleation.{name}")
+        }
         "normal_strength" | "shear_strength" | "opening_energy" | "shear_energy"
         | "effective_length" => format!("decohesion.{name}"),
         _ => format!("material.{name}"),
@@ -167,6 +171,25 @@ pub fn material_spec(
     needs_length: bool,
 ) -> Result<MaterialSpec, CaseError> {
     material.check_model_keys(file)?;
+    if let Some(n) = &material.nucleation {
+        match (n.mean_strain, n.mean_stress) {
+            (Some(_), Some(_)) => {
+                return Err(CaseError::key(
+                    file,
+                    "material.nucleation.mean_stress",
+                    "is exclusive with mean_strain: give mean_strain (strain control) or mean_stress (stress control on sigma_y + sigma_m, Pa)",
+                ))
+            }
+            (None, None) => {
+                return Err(CaseError::key(
+                    file,
+                    "material.nucleation.mean_strain",
+                    "missing: give mean_strain (strain control) or mean_stress (stress control on sigma_y + sigma_m, Pa)",
+                ))
+            }
+            _ => {}
+        }
+    }
     let elasticity = material.elasticity(file)?;
     let bulk = match material.model {
         ModelKind::Elastic => BulkModel::Elastic(elasticity),
@@ -183,10 +206,19 @@ pub fn material_spec(
                     critical_porosity: c.critical_porosity,
                     failure_porosity: c.failure_porosity,
                 }),
-                nucleation: material.nucleation.map(|n| Nucleation {
-                    volume_fraction: n.volume_fraction,
-                    mean_strain: n.mean_strain,
-                    deviation: n.deviation,
+                nucleation: material.nucleation.and_then(|n| {
+                    n.mean_strain.map(|mean_strain| Nucleation {
+                        volume_fraction: n.volume_fraction,
+                        mean_strain,
+                        deviation: n.deviation,
+                    })
+                }),
+                stress_nucleation: material.nucleation.and_then(|n| {
+                    n.mean_stress.map(|mean_stress| StressNucleation {
+                        volume_fraction: n.volume_fraction,
+                        mean_stress,
+                        deviation: n.deviation,
+                    })
                 }),
                 porosity_update: match material.porosity_update.unwrap_or_default() {
                     PorosityUpdateKind::Exponential => PorosityUpdate::Exponential,

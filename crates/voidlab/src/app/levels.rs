@@ -6,6 +6,10 @@
 //!
 //! ```text
 //! dissipated_per_area = D_pl + D_dec
+//! dissipated_total_per_area = D_pl + D_dec + D_visc
+//! settled_free_surface_velocity = mean u_fs over the last 25 % of the record, if its two
+//!                                 halves' means differ by ≤ 5 % (mpm::signal)
+//! spall_strength = ½ ρ0 c (u_max − u_min), a pullback only (mpm::signal);  c = spall_wave_speed
 //! plateau_free_surface_velocity = median u_fs over [t_a + τ/4, t_a + 3τ/4],  t_a = h_t/c_L,  τ = 2 h_f/c_L
 //! arrival_time = first recorded t with u_fs ≥ plateau/2
 //! arrival_time_error = |arrival_time − h_t/c_L| / (h_t/c_L)       (elastic impacts only)
@@ -33,7 +37,7 @@ pub enum LevelField {
     FinalFreeSurfaceVelocity,
     /// Pullback minimum of the free-surface velocity (m/s), if a pullback is detected.
     PullbackVelocity,
-    /// Acoustic spall strength ½ ρ c_L Δu (Pa), if a pullback is detected.
+    /// Acoustic spall strength ½ ρ0 c Δu (Pa), if a pullback is detected (c: `spall_wave_speed`).
     SpallStrength,
     /// Plastic dissipation per area (J/m²).
     DissipatedPlasticPerArea,
@@ -71,11 +75,25 @@ pub enum LevelField {
     ArrivalTime,
     /// Relative error of the arrival time against h_t/c_L (elastic impacts).
     ArrivalTimeError,
+    /// Mean free-surface velocity over the final window, if it has settled (m/s).
+    SettledFreeSurfaceVelocity,
+    /// Relative drift of the final window's half means (the settling measure).
+    FreeSurfaceDrift,
+    /// Ringing noise: RMS of u_fs about its mean over the final window (m/s).
+    RingingNoise,
+    /// Time of the pullback minimum (s), if a pullback is detected.
+    PullbackTime,
+    /// Wave speed c of the acoustic spall estimate (m/s).
+    SpallWaveSpeed,
+    /// Separation planes: runs of adjacent separated particles.
+    SeparationPlanes,
+    /// D_pl + D_dec + D_visc (J/m²).
+    DissipatedTotalPerArea,
 }
 
 impl LevelField {
     /// Every field, in the order of summary.json.
-    pub const ALL: [LevelField; 25] = [
+    pub const ALL: [LevelField; 32] = [
         LevelField::CellSize,
         LevelField::Particles,
         LevelField::Steps,
@@ -101,6 +119,13 @@ impl LevelField {
         LevelField::PlateauFreeSurfaceVelocity,
         LevelField::ArrivalTime,
         LevelField::ArrivalTimeError,
+        LevelField::SettledFreeSurfaceVelocity,
+        LevelField::FreeSurfaceDrift,
+        LevelField::RingingNoise,
+        LevelField::PullbackTime,
+        LevelField::SpallWaveSpeed,
+        LevelField::SeparationPlanes,
+        LevelField::DissipatedTotalPerArea,
     ];
 
     /// The field's name in case files and summary.json.
@@ -133,6 +158,13 @@ impl LevelField {
             LevelField::PlateauFreeSurfaceVelocity => "plateau_free_surface_velocity",
             LevelField::ArrivalTime => "arrival_time",
             LevelField::ArrivalTimeError => "arrival_time_error",
+            LevelField::SettledFreeSurfaceVelocity => "settled_free_surface_velocity",
+            LevelField::FreeSurfaceDrift => "free_surface_drift",
+            LevelField::RingingNoise => "ringing_noise",
+            LevelField::PullbackTime => "pullback_time",
+            LevelField::SpallWaveSpeed => "spall_wave_speed",
+            LevelField::SeparationPlanes => "separation_planes",
+            LevelField::DissipatedTotalPerArea => "dissipated_total_per_area",
         }
     }
 
@@ -162,6 +194,7 @@ impl LevelField {
                 | LevelField::SubsteppedUpdates
                 | LevelField::StartedCracks
                 | LevelField::SeparatedCracks
+                | LevelField::SeparationPlanes
         )
     }
 
@@ -216,6 +249,15 @@ impl LevelSummary {
                     (Some(t), Some(exact)) => Some((t - exact).abs() / exact),
                     _ => None,
                 },
+                LevelField::SettledFreeSurfaceVelocity => l.signal.settled_velocity,
+                LevelField::FreeSurfaceDrift => Some(l.signal.drift),
+                LevelField::RingingNoise => Some(l.signal.noise),
+                LevelField::PullbackTime => l.signal.time_of_pullback,
+                LevelField::SpallWaveSpeed => Some(l.signal.wave_speed),
+                LevelField::SeparationPlanes => count(l.separation_planes),
+                LevelField::DissipatedTotalPerArea => {
+                    Some(l.ledger.plastic + l.ledger.decohesion + l.ledger.viscous)
+                }
             })
             .collect();
         Self { values }
@@ -289,15 +331,39 @@ pub enum Statistic {
     FinestChange,
     /// `coarsest_over_finest_<field>` = f(coarsest)/f(finest).
     CoarsestOverFinest,
+    /// `finest3_change_<field>` = the larger finest-pair change of the finest three levels,
+    /// max(|f_n − f_{n−1}|/|f_n|, |f_{n−1} − f_{n−2}|/|f_{n−1}|).
+    Finest3Change,
+    /// `finest3_equal_<field>` = 1 if the finest three levels have the same value, else 0.
+    Finest3Equal,
+    /// `finest4_trend_<field>` = +1 if f grows at each of the three refinements among the
+    /// finest four levels, −1 if it falls at each, else 0.
+    Finest4Trend,
+    /// `finest4_spread_<field>` = (max − min)/|mean| over the finest four levels.
+    Finest4Spread,
 }
 
 impl Statistic {
     /// Every statistic.
-    pub const ALL: [Statistic; 3] = [
+    pub const ALL: [Statistic; 7] = [
         Statistic::Spread,
         Statistic::FinestChange,
         Statistic::CoarsestOverFinest,
+        Statistic::Finest3Change,
+        Statistic::Finest3Equal,
+        Statistic::Finest4Trend,
+        Statistic::Finest4Spread,
     ];
+
+    /// The finest levels the statistic needs (None: every level).
+    pub fn finest(self) -> Option<usize> {
+        match self {
+            Statistic::Spread | Statistic::CoarsestOverFinest => None,
+            Statistic::FinestChange => Some(2),
+            Statistic::Finest3Change | Statistic::Finest3Equal => Some(3),
+            Statistic::Finest4Trend | Statistic::Finest4Spread => Some(4),
+        }
+    }
 
     /// The name prefix of its study scalars.
     pub fn prefix(self) -> &'static str {
@@ -305,42 +371,72 @@ impl Statistic {
             Statistic::Spread => "spread_",
             Statistic::FinestChange => "finest_change_",
             Statistic::CoarsestOverFinest => "coarsest_over_finest_",
+            Statistic::Finest3Change => "finest3_change_",
+            Statistic::Finest3Equal => "finest3_equal_",
+            Statistic::Finest4Trend => "finest4_trend_",
+            Statistic::Finest4Spread => "finest4_spread_",
         }
     }
 
     /// The statistic of `values` (one per level, coarse to fine), if defined.
     pub fn of(self, values: &[f64]) -> Option<f64> {
         let n = values.len();
+        let spread = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            (hi - lo) / mean.abs()
+        };
+        let change = |i: usize| (values[i] - values[i - 1]).abs() / values[i].abs();
         match self {
-            Statistic::Spread if n >= 1 => {
-                let (lo, hi) = values
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                        (a.min(*x), b.max(*x))
-                    });
-                let mean = values.iter().sum::<f64>() / n as f64;
-                Some((hi - lo) / mean.abs())
-            }
-            Statistic::FinestChange if n >= 2 => {
-                let (f, g) = (values[n - 1], values[n - 2]);
-                Some((f - g).abs() / f.abs())
-            }
+            Statistic::Spread if n >= 1 => Some(spread(values)),
+            Statistic::FinestChange if n >= 2 => Some(change(n - 1)),
             Statistic::CoarsestOverFinest if n >= 2 => Some(values[0] / values[n - 1]),
+            Statistic::Finest3Change if n >= 3 => Some(change(n - 1).max(change(n - 2))),
+            Statistic::Finest3Equal if n >= 3 => {
+                let v = &values[n - 3..];
+                Some(f64::from(u8::from(v[0] == v[1] && v[1] == v[2])))
+            }
+            Statistic::Finest4Trend if n >= 4 => {
+                let v = &values[n - 4..];
+                Some(if v.windows(2).all(|w| w[1] > w[0]) {
+                    1.0
+                } else if v.windows(2).all(|w| w[1] < w[0]) {
+                    -1.0
+                } else {
+                    0.0
+                })
+            }
+            Statistic::Finest4Spread if n >= 4 => Some(spread(&values[n - 4..])),
             _ => None,
         }
     }
 }
 
-/// The study scalars of every field that every level has, by name.
+/// The study scalars by name: a statistic over every level of a field that every level has,
+/// and a statistic of the finest k levels ([`Statistic::finest`]) of a field those k levels
+/// have (a level without the value, such as one without a pullback, leaves the scalar out, so
+/// a check on it fails as not evaluated).
 pub fn study_scalars(levels: &[LevelSummary]) -> Row {
     let mut s = Row::new();
     for f in LevelField::ALL {
-        let v: Vec<f64> = levels.iter().filter_map(|l| l.get(f)).collect();
-        if v.len() != levels.len() || v.is_empty() {
-            continue;
-        }
+        let v: Vec<Option<f64>> = levels.iter().map(|l| l.get(f)).collect();
         for stat in Statistic::ALL {
-            if let Some(x) = stat.of(&v) {
+            let k = stat.finest().unwrap_or(v.len());
+            if k == 0 || v.len() < k {
+                continue;
+            }
+            let Some(values) = v[v.len() - k..]
+                .iter()
+                .copied()
+                .collect::<Option<Vec<f64>>>()
+            else {
+                continue;
+            };
+            if let Some(x) = stat.of(&values) {
                 s.insert(format!("{}{}", stat.prefix(), f.name()), x);
             }
         }
@@ -363,5 +459,22 @@ mod tests {
         assert_eq!(Statistic::CoarsestOverFinest.of(&[1.0, 4.0]), Some(0.25));
         assert!((Statistic::Spread.of(&[1.0, 3.0]).unwrap() - 1.0).abs() < 1e-15);
         assert_eq!(Statistic::FinestChange.of(&[1.0]), None);
+        // the finest-level statistics look at the finest levels only
+        let v = [9.0, 1.0, 2.0, 4.0, 8.0];
+        assert_eq!(Statistic::Finest4Trend.of(&v), Some(1.0));
+        assert_eq!(
+            Statistic::Finest4Trend.of(&[8.0, 4.0, 2.0, 1.0]),
+            Some(-1.0)
+        );
+        assert_eq!(Statistic::Finest4Trend.of(&[1.0, 4.0, 2.0, 8.0]), Some(0.0));
+        assert_eq!(Statistic::Finest4Trend.of(&[1.0, 2.0, 4.0]), None);
+        assert_eq!(Statistic::Finest3Change.of(&v), Some(0.5));
+        assert_eq!(
+            Statistic::Finest3Change.of(&[1.0, 1.0, 1.1]),
+            Some(0.1 / 1.1)
+        );
+        assert_eq!(Statistic::Finest3Equal.of(&[5.0, 1.0, 1.0, 1.0]), Some(1.0));
+        assert_eq!(Statistic::Finest3Equal.of(&[1.0, 1.0, 2.0]), Some(0.0));
+        assert!((Statistic::Finest4Spread.of(&v).unwrap() - 7.0 / 3.75).abs() < 1e-15);
     }
 }

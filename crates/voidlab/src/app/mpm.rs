@@ -11,8 +11,15 @@
 //! spread_<field>               = (max − min)/|mean| over the levels
 //! finest_change_<field>        = |f(finest) − f(second finest)| / |f(finest)|
 //! coarsest_over_finest_<field> = f(coarsest) / f(finest)
+//! finest3_change_<field>       = max of the finest_change of the finest and second-finest pairs
+//! finest3_equal_<field>        = 1 if the finest three levels have the same value, else 0
+//! finest4_trend_<field>        = +1 (−1) if f grows (falls) at each refinement among the
+//!                                finest four levels, else 0
+//! finest4_spread_<field>       = (max − min)/|mean| over the finest four levels
 //! ```
-//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`.
+//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`. The
+//! `finest*` scalars need only their finest levels to have the field (a coarse level without
+//! a pullback does not remove them); the others need every level.
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};

@@ -38,15 +38,18 @@ pub struct CoalescenceConfig {
     pub failure_porosity: f64,
 }
 
-/// `[material.nucleation]`.
+/// `[material.nucleation]`: Chu–Needleman, strain-controlled (`mean_strain`) or
+/// stress-controlled (`mean_stress`), exactly one of the two.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NucleationConfig {
     /// f_N.
     pub volume_fraction: f64,
-    /// ε_N.
-    pub mean_strain: f64,
-    /// s_N.
+    /// ε_N (strain control).
+    pub mean_strain: Option<f64>,
+    /// σ_N (Pa; stress control on Σ = σ_y + σ_m).
+    pub mean_stress: Option<f64>,
+    /// s_N (a strain, or Pa under stress control).
     pub deviation: f64,
 }
 
