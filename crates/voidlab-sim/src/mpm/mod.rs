@@ -13,8 +13,9 @@
 //! - flyer and target are separate bodies with separate grid fields and frictionless
 //!   multi-velocity-field contact ([`contact`]): they share a velocity while they approach
 //!   and separate freely, so the interface never carries tension;
-//! - an energy ledger ([`energy`]), free-surface analysis ([`signal`]) and the mesh study
-//!   ([`study`]); the outputs are written by the application crate.
+//! - an energy ledger ([`energy`]), free-surface analysis ([`signal`]), the Rankine–Hugoniot
+//!   cross-check of the plastic wave against the point driver ([`hugoniot`]) and the mesh
+//!   study ([`study`]); the outputs are written by the application crate.
 //!
 //! The free-surface velocity is the velocity of the target's last (rear) particle.
 
@@ -22,6 +23,7 @@ pub mod body;
 pub mod contact;
 pub mod energy;
 pub mod grid;
+pub mod hugoniot;
 pub mod particles;
 pub mod scene;
 pub mod shape;

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use super::body::{FLYER, TARGET};
 use super::energy::EnergyLedger;
+use super::hugoniot::{self, HugoniotState};
 use super::scene::Scene;
 use super::signal::{analyse, SpallSignal};
 use super::step::Simulation;
@@ -110,6 +111,15 @@ pub struct LevelResult {
     pub separated_cracks: usize,
     /// Separation planes by the end time ([`Profile::separation_planes`]).
     pub separation_planes: usize,
+    /// Gauge record `(t, σ11, u)`: the means over the n_p particles of the target's cell at
+    /// the depth [`gauge_depth`] (one particle's stress in a uniform state depends on its place
+    /// in the cell by up to ~1 %, the cell's mean does not).
+    pub gauge: Vec<(f64, f64, f64)>,
+    /// Plateau `(σ11, u)` of the gauge behind the plastic wave ([`hugoniot::gauge_plateau`]).
+    pub gauge_plateau: Option<(f64, f64)>,
+    /// The Rankine–Hugoniot end state of the plastic wave from the point driver's curve (set
+    /// by the study, once per impact velocity; None for an elastic impact).
+    pub hugoniot: Option<HugoniotState>,
     /// Final-state profiles.
     pub profile: Profile,
 }
@@ -170,6 +180,16 @@ pub fn localized_plastic_dissipation(profile: &Profile, initial_porosity: f64) -
         .sum()
 }
 
+/// Depth of the gauge in the target (reference coordinates): a third of the thinner plate,
+/// where the plastic wave has formed and the flyer's release has not yet arrived.
+///
+/// ```text
+/// X_g = min(h_f, h_t)/3
+/// ```
+pub fn gauge_depth(scene: &Scene) -> f64 {
+    scene.flyer_thickness.min(scene.target_thickness) / 3.0
+}
+
 /// Runs one level to `end_time`; `progress(t/t_end)` is called now and then, and a `Break`
 /// stops the level ([`MpmError::Stopped`]).
 pub fn run_level<B: Behaviour>(
@@ -184,11 +204,21 @@ pub fn run_level<B: Behaviour>(
     let mut sim = Simulation::new(behaviour, density, scene, impact_velocity, cell_size)?;
     let end = scene.end_time;
     let mut record = vec![(0.0, sim.free_surface_velocity())];
+    // the gauge: the n_p particles of the target's cell at the gauge depth
+    let target = sim.bodies[TARGET].clone();
+    let ppc = scene.particles_per_cell;
+    let cell = ((gauge_depth(scene) / cell_size).floor() as usize).min(target.count / ppc - 1);
+    let gauge_cell = target.first + cell * ppc..target.first + (cell + 1) * ppc;
+    let mut gauge = vec![(0.0, 0.0, 0.0)];
     let mut max_error: f64 = 0.0;
     while sim.time < end * (1.0 - 1e-12) {
         let dt = sim.stable_time_step().min(end - sim.time);
         sim.step(dt)?;
         record.push((sim.time, sim.free_surface_velocity()));
+        let (stress, velocity) = gauge_cell.clone().fold((0.0, 0.0), |(s, u), i| {
+            (s + sim.stress(i), u + sim.particles.velocity[i])
+        });
+        gauge.push((sim.time, stress / ppc as f64, velocity / ppc as f64));
         if sim.steps % LEDGER_INTERVAL == 0 {
             max_error = max_error.max(sim.ledger().error());
             if progress(sim.time / end).is_break() {
@@ -255,6 +285,9 @@ pub fn run_level<B: Behaviour>(
         started_cracks: profile.started_cracks(),
         separated_cracks: profile.separated_cracks(),
         separation_planes: profile.separation_planes(),
+        gauge_plateau: hugoniot::gauge_plateau(&gauge, 0.5 * impact_velocity),
+        gauge,
+        hugoniot: None,
         profile,
     })
     .map(|mut r| {
@@ -308,7 +341,8 @@ where
     let mut wave_speed = f64::NAN;
     let mut incomplete = None;
     'study: for &v in &velocities {
-        for &h in &scene.cell_sizes {
+        let mut hugoniot_state = None;
+        for (k, &h) in scene.cell_sizes.iter().enumerate() {
             let behaviour = make_behaviour(h).map_err(|error| MpmError::Material {
                 cell_size: h,
                 time: 0.0,
@@ -327,8 +361,14 @@ where
                     cell_size: h,
                 })
             };
+            if k == 0 {
+                hugoniot_state = hugoniot::symmetric_impact(&behaviour, density, v);
+            }
             match run_level(scene, density, &behaviour, v, h, &mut tick) {
-                Ok(l) => levels.push(l),
+                Ok(l) => levels.push(LevelResult {
+                    hugoniot: hugoniot_state,
+                    ..l
+                }),
                 Err(e) => {
                     incomplete = Some(e);
                     break 'study;

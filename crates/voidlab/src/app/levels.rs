@@ -10,6 +10,11 @@
 //! settled_free_surface_velocity = mean u_fs over the last 25 % of the record, if its two
 //!                                 halves' means differ by ≤ 5 % (mpm::signal)
 //! spall_strength = ½ ρ0 c (u_max − u_min), a pullback only (mpm::signal);  c = spall_wave_speed
+//! gauge_stress = median σ11 of the gauge cell (depth min(h_f, h_t)/3) while its velocity is
+//!                within 1 % of v/2 (mpm::hugoniot::gauge_plateau)
+//! hugoniot_stress = σ_H of the Rankine–Hugoniot state at u = v/2 from the point driver's
+//!                   uniaxial-strain curve (mpm::hugoniot::symmetric_impact)
+//! hugoniot_error = |gauge_stress − hugoniot_stress| / |hugoniot_stress|
 //! plateau_free_surface_velocity = median u_fs over [t_a + τ/4, t_a + 3τ/4],  t_a = h_t/c_L,  τ = 2 h_f/c_L
 //! arrival_time = first recorded t with u_fs ≥ plateau/2
 //! arrival_time_error = |arrival_time − h_t/c_L| / (h_t/c_L)       (elastic impacts only)
@@ -89,11 +94,17 @@ pub enum LevelField {
     SeparationPlanes,
     /// D_pl + D_dec + D_visc (J/m²).
     DissipatedTotalPerArea,
+    /// Plateau σ11 of the gauge behind the plastic wave (Pa).
+    GaugeStress,
+    /// σ11 of the Rankine–Hugoniot end state of the plastic wave (Pa).
+    HugoniotStress,
+    /// |gauge_stress − hugoniot_stress| / |hugoniot_stress|.
+    HugoniotError,
 }
 
 impl LevelField {
     /// Every field, in the order of summary.json.
-    pub const ALL: [LevelField; 32] = [
+    pub const ALL: [LevelField; 35] = [
         LevelField::CellSize,
         LevelField::Particles,
         LevelField::Steps,
@@ -126,6 +137,9 @@ impl LevelField {
         LevelField::SpallWaveSpeed,
         LevelField::SeparationPlanes,
         LevelField::DissipatedTotalPerArea,
+        LevelField::GaugeStress,
+        LevelField::HugoniotStress,
+        LevelField::HugoniotError,
     ];
 
     /// The field's name in case files and summary.json.
@@ -165,6 +179,9 @@ impl LevelField {
             LevelField::SpallWaveSpeed => "spall_wave_speed",
             LevelField::SeparationPlanes => "separation_planes",
             LevelField::DissipatedTotalPerArea => "dissipated_total_per_area",
+            LevelField::GaugeStress => "gauge_stress",
+            LevelField::HugoniotStress => "hugoniot_stress",
+            LevelField::HugoniotError => "hugoniot_error",
         }
     }
 
@@ -258,6 +275,12 @@ impl LevelSummary {
                 LevelField::DissipatedTotalPerArea => {
                     Some(l.ledger.plastic + l.ledger.decohesion + l.ledger.viscous)
                 }
+                LevelField::GaugeStress => l.gauge_plateau.map(|g| g.0),
+                LevelField::HugoniotStress => l.hugoniot.map(|h| h.stress),
+                LevelField::HugoniotError => match (l.gauge_plateau, l.hugoniot) {
+                    (Some(g), Some(h)) => Some((g.0 - h.stress).abs() / h.stress.abs()),
+                    _ => None,
+                },
             })
             .collect();
         Self { values }
