@@ -493,6 +493,38 @@ mod tests {
     }
 
     #[test]
+    fn stress_nucleation_keys_handle_errors() {
+        // exactly one of mean_strain (strain control) and mean_stress (stress control)
+        let gtn = |nucleation: &str| {
+            CASE.replace(
+                "model = \"elastic\"",
+                "model = \"gtn\"\nyield_stress = 207e6\nporosity = 0.01",
+            )
+            .replace(
+                "density = 7850",
+                &format!(
+                    "density = 7850\n[material.nucleation]\nvolume_fraction = 0.04\ndeviation = 0.15e9\n{nucleation}"
+                ),
+            )
+            .replace("formula = \"elastic_arrival_time\"", "value = 1")
+            .replace("formula = \"elastic_interface_gap\"", "value = 1")
+        };
+        let key = |text: &str| prepare(Path::new("c.toml"), text).unwrap_err().key;
+        assert_eq!(
+            key(&gtn("mean_strain = 0.3\nmean_stress = 1.5e9")).as_deref(),
+            Some("material.nucleation.mean_stress")
+        );
+        assert_eq!(
+            key(&gtn("")).as_deref(),
+            Some("material.nucleation.mean_strain")
+        );
+        assert_eq!(
+            key(&gtn("mean_stress = nan")).as_deref(),
+            Some("material.nucleation.mean_stress")
+        );
+    }
+
+    #[test]
     fn level_fields_handle_errors() {
         // arrival_time_error exists only for an elastic impact; a GTN case asking for it is
         // bad input, and so are the elastic formulas.
