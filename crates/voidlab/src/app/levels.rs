@@ -494,7 +494,7 @@ mod tests {
         assert_eq!(Statistic::Finest3Change.of(&v), Some(0.5));
         assert_eq!(
             Statistic::Finest3Change.of(&[1.0, 1.0, 1.1]),
-            Some(0.1 / 1.1)
+            Some((1.1f64 - 1.0) / 1.1)
         );
         assert_eq!(Statistic::Finest3Equal.of(&[5.0, 1.0, 1.0, 1.0]), Some(1.0));
         assert_eq!(Statistic::Finest3Equal.of(&[1.0, 1.0, 2.0]), Some(0.0));
