@@ -195,6 +195,8 @@ where
         matrix_plastic_strain: start.matrix_plastic_strain,
         porosity: start.porosity,
         failed: start.status == Status::Failed,
+        // the UMAT's nucleation is strain-controlled: the stress history is not used
+        nucleation_stress: gtn.parameters().yield_stress,
     };
     let tangents = match tangent {
         Some(d) => Tangents::consistent(d),

@@ -84,6 +84,7 @@ pub fn parameters(props: &[f64]) -> Result<GtnParameters, InputError> {
         porosity: p(7),
         coalescence,
         nucleation,
+        stress_nucleation: None,
         porosity_update: PorosityUpdate::Exponential,
     };
     params.validate().map_err(named)?;

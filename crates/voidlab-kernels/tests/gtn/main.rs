@@ -8,4 +8,5 @@ mod common;
 mod hard_cases;
 mod mfront;
 mod properties;
+mod stress_nucleation;
 mod tangent;

@@ -11,8 +11,15 @@
 //! spread_<field>               = (max − min)/|mean| over the levels
 //! finest_change_<field>        = |f(finest) − f(second finest)| / |f(finest)|
 //! coarsest_over_finest_<field> = f(coarsest) / f(finest)
+//! finest3_change_<field>       = max of the finest_change of the finest and second-finest pairs
+//! finest3_equal_<field>        = 1 if the finest three levels have the same value, else 0
+//! finest4_trend_<field>        = +1 (−1) if f grows (falls) at each refinement among the
+//!                                finest four levels, else 0
+//! finest4_spread_<field>       = (max − min)/|mean| over the finest four levels
 //! ```
-//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`.
+//! An error that shrinks under refinement has `coarsest_over_finest_<error> > 1`. The
+//! `finest*` scalars need only their finest levels to have the field (a coarse level without
+//! a pullback does not remove them); the others need every level.
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -494,6 +501,38 @@ mod tests {
         let gap = 100.0 * (1.6e-6 - 0.008 / c);
         assert!((outcomes[1].reference - gap).abs() < 1e-15, "{outcomes:?}");
         assert!(outcomes.iter().all(|o| o.pass), "{outcomes:?}");
+    }
+
+    #[test]
+    fn stress_nucleation_keys_handle_errors() {
+        // exactly one of mean_strain (strain control) and mean_stress (stress control)
+        let gtn = |nucleation: &str| {
+            CASE.replace(
+                "model = \"elastic\"",
+                "model = \"gtn\"\nyield_stress = 207e6\nporosity = 0.01",
+            )
+            .replace(
+                "density = 7850",
+                &format!(
+                    "density = 7850\n[material.nucleation]\nvolume_fraction = 0.04\ndeviation = 0.15e9\n{nucleation}"
+                ),
+            )
+            .replace("formula = \"elastic_arrival_time\"", "value = 1")
+            .replace("formula = \"elastic_interface_gap\"", "value = 1")
+        };
+        let key = |text: &str| prepare(Path::new("c.toml"), text).unwrap_err().key;
+        assert_eq!(
+            key(&gtn("mean_strain = 0.3\nmean_stress = 1.5e9")).as_deref(),
+            Some("material.nucleation.mean_stress")
+        );
+        assert_eq!(
+            key(&gtn("")).as_deref(),
+            Some("material.nucleation.mean_strain")
+        );
+        assert_eq!(
+            key(&gtn("mean_stress = nan")).as_deref(),
+            Some("material.nucleation.mean_stress")
+        );
     }
 
     #[test]

@@ -72,6 +72,7 @@ pub(super) fn closed_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>, force: bool)
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([
             [0.0, 0.0],
             [0.0, if deq > 0.0 { 1.0 / three_g } else { 0.0 }],
@@ -166,6 +167,7 @@ where
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: want.then_some(sens),
     }))
 }

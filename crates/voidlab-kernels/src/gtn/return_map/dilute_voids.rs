@@ -84,6 +84,7 @@ pub(super) fn dilute_voids<C: CoalescenceLaw>(sys: &Reduced<'_, C>) -> Dilute {
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([
             [dev_dc * dc_dsm, dev_dc * growth / three_g],
             [0.0, 1.0 / three_g],

@@ -55,6 +55,10 @@ struct Full<'a, H, C, N> {
     em_max: f64,
     /// F(ε_M,n), the nucleation primitive at the start.
     f_nucl_n: f64,
+    /// Whether nucleation is stress-controlled (F_σ of the history maximum Σ*).
+    stress_control: bool,
+    /// F_σ(Σ*_n), the stress-controlled nucleation primitive at the start.
+    f_sigma_n: f64,
     dev_lo: f64,
     dev_hi: f64,
 }
@@ -145,26 +149,52 @@ where
                 f64::INFINITY
             },
             f_nucl_n: model.nucleation.primitive(trial.em),
+            stress_control: model.nucleation.stress_controlled(),
+            f_sigma_n: model.nucleation.stress_primitive(trial.sigma_max),
             dev_lo: (trial.sm / k).min(0.0),
             dev_hi: (trial.sm / k).max(0.0),
         }
     }
 
-    /// Nucleated fraction ΔF(ε_M) and dΔF/dε_M of the chosen update.
-    fn nucleated(&self, em: f64) -> (f64, f64) {
+    /// Nucleated fraction ΔF(Δε_v, ε_M) of the chosen update, with dΔF/dΔε_v and dΔF/dε_M.
+    ///
+    /// ```text
+    /// strain control:  F(ε_M) − F(ε_M,n)  (exponential)  or  A(ε_M)(ε_M − ε_M,n)  (BE)
+    /// stress control:  F_σ(Σ) − F_σ(Σ*) if Σ = σ_y(ε_M) + σ_m,tr − K Δε_v > Σ*, else 0
+    ///                  (exact in both updates: F_σ is a function of the maximum)
+    /// ```
+    fn nucleated(&self, dev: f64, em: f64) -> (f64, f64, f64) {
         if !self.nucleating {
-            return (0.0, 0.0);
+            return (0.0, 0.0, 0.0);
         }
         let nucleation = &self.model.nucleation;
+        if self.stress_control {
+            let sigma = self
+                .model
+                .hardening
+                .flow_stress(self.model.params.yield_stress, em)
+                + self.trial.sm
+                - self.k * dev;
+            if sigma <= self.trial.sigma_max {
+                return (0.0, 0.0, 0.0);
+            }
+            let b = nucleation.stress_rate(sigma);
+            return (
+                nucleation.stress_primitive(sigma) - self.f_sigma_n,
+                -self.k * b,
+                self.h * b,
+            );
+        }
         match self.update {
             PorosityUpdate::Exponential => (
                 nucleation.primitive(em) - self.f_nucl_n,
+                0.0,
                 nucleation.rate(em),
             ),
             PorosityUpdate::BackwardEuler => {
                 let a = nucleation.rate(em);
                 let dem = em - self.trial.em;
-                (a * dem, a + nucleation.rate_derivative(em) * dem)
+                (a * dem, 0.0, a + nucleation.rate_derivative(em) * dem)
             }
         }
     }
@@ -178,18 +208,24 @@ where
         let [q1, q2, q3] = self.q;
         let (dev, deq, em) = (y[0], y[1], y[2]);
         let sy = model.hardening.flow_stress(model.params.yield_stress, em);
-        let (nuc, dnuc) = self.nucleated(em);
-        let (f_explicit, f_dev) = explicit_porosity(self.update, trial.f, nuc, dev);
+        let (nuc, dnuc_dev, dnuc_em) = self.nucleated(dev, em);
+        let (f_explicit, f_dev_growth) = explicit_porosity(self.update, trial.f, nuc, dev);
         let f = f_given.unwrap_or(f_explicit);
-        let f_em = match self.update {
-            PorosityUpdate::Exponential => dnuc,
-            PorosityUpdate::BackwardEuler => dnuc / (1.0 + dev),
+        // ∂f/∂ΔF of the update: 1 (exponential) or 1/(1 + Δε_v) (backward Euler)
+        let f_nuc = match self.update {
+            PorosityUpdate::Exponential => 1.0,
+            PorosityUpdate::BackwardEuler => 1.0 / (1.0 + dev),
         };
+        let f_dev = f_dev_growth + f_nuc * dnuc_dev;
+        let f_em = f_nuc * dnuc_em;
+        // ∂f/∂σ_m,tr at fixed (Δε_v, ε_M): stress-controlled nucleation only
+        // (dΔF/dσ_m,tr = −(dΔF/dΔε_v)/K)
+        let f_smtr = -f_nuc * dnuc_dev / k;
         let (fs, kappa) = model.coalescence.effective(f.max(0.0));
-        let (kd, ke) = if f > 0.0 {
-            (kappa * f_dev, kappa * f_em)
+        let (kd, ke, ks) = if f > 0.0 {
+            (kappa * f_dev, kappa * f_em, kappa * f_smtr)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, 0.0)
         };
         let sm = trial.sm - k * dev;
         let q = (trial.q - 3.0 * g * deq).max(0.0);
@@ -210,7 +246,7 @@ where
                     -1.5 * q2 * yr.terms.s_hat - 3.0 * g * yr.d1[1],
                     yr.d1[2] * h + yr.d1[3] * ke,
                 ],
-                [yr.d1[0], yr.d1[1]],
+                [yr.d1[0] + yr.d1[3] * ks, yr.d1[1]],
             )
         };
         #[rustfmt::skip]
@@ -223,8 +259,8 @@ where
         #[rustfmt::skip]
         let b = Matrix3x2::new(
             b1[0], b1[1],
-            yr.d2[0], yr.d2[1],
-            -dev / sy, -deq / sy,
+            yr.d2[0] + yr.d2[3] * ks, yr.d2[1],
+            -dev / sy - f_smtr * dem, -deq / sy,
         );
         FullEval {
             r: Vector3::new(r1, yr.r2_log(), r3),
@@ -280,7 +316,7 @@ where
         let (k, g) = (self.k, self.g);
         let em = y0[2];
         let sy = model.hardening.flow_stress(model.params.yield_stress, em);
-        let sys = Reduced::new(model, trial, sy, self.nucleated(em).0);
+        let sys = Reduced::new(model, trial, sy, self.nucleated(y0[0], em).0);
         if let Some((dev, deq, e)) =
             bracket_reduced(&sys).and_then(|(dev, deq)| sys.newton(dev, deq).ok())
         {
@@ -403,6 +439,14 @@ where
             fs: e.fs,
             kappa: e.kappa,
             nucleating: self.nucleating,
+            stress_rate: {
+                let sigma = e.sy + trial.sm - self.k * y[0];
+                if self.nucleating && self.stress_control && sigma > trial.sigma_max {
+                    self.model.nucleation.stress_rate(sigma)
+                } else {
+                    0.0
+                }
+            },
             sensitivity,
         }))
     }
@@ -489,7 +533,7 @@ where
             yn[1].clamp(0.0, full.deq_max)
         };
         yn[2] = yn[2].clamp(trial.em, full.em_max);
-        let nuc = full.nucleated(yn[2]).0;
+        let nuc = full.nucleated(yn[0], yn[2]).0;
         let mut f_carried = None;
         if d.log_f {
             let f_new = log_step(f_old, alpha * step[0]).min(cap);

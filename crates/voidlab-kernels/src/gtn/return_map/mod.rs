@@ -77,6 +77,11 @@ pub(super) const POROSITY_FLOOR_FRACTION: f64 = 0.1;
 /// Nucleation acts only in tensile steps, where f ≥ f_n, so it never meets the ln f branch.
 pub(super) const LOG_POROSITY_FRACTION: f64 = 0.5;
 
+/// Stress-controlled nucleation below this porosity in a step is deferred (see [`solve`]):
+/// the Gaussian tail of F_σ is resolved only to ~f_N ε there, and a point at f = 0 would
+/// otherwise carry voids of 1e-18 whose growth is pure rounding.
+pub(crate) const NEGLIGIBLE_NUCLEATION: f64 = 1e-15;
+
 /// A stalled iteration whose f* is within this fraction of the cap is a failure, not an error.
 pub(super) const FAILED_FS_FRACTION: f64 = 1.0 - 1e-9;
 
@@ -103,7 +108,19 @@ where
 {
     // Nucleation acts in tensile steps only (σ_m,tr > 0, theory A.4's documented option):
     // voids nucleated under compression would be closed by the same step.
-    let nucleating = N::ACTIVE && trial.sm > 0.0;
+    // Stress control: the nucleation a step can bring is about F_σ(Σ_tr) − F_σ(Σ*), with
+    // Σ_tr = σ_y(ε_M,n) + σ_m,tr (Σ_{n+1} ≤ Σ_tr without hardening, since Δε_v ≥ 0 in
+    // tension). Below NEGLIGIBLE_NUCLEATION the step is solved without it; Σ* then stays, so
+    // the fraction is deferred to a later step, not lost.
+    let negligible = N::ACTIVE && model.nucleation.stress_controlled() && {
+        let sy = model
+            .hardening
+            .flow_stress(model.params.yield_stress, trial.em);
+        model.nucleation.stress_primitive(sy + trial.sm)
+            - model.nucleation.stress_primitive(trial.sigma_max)
+            <= NEGLIGIBLE_NUCLEATION
+    };
+    let nucleating = N::ACTIVE && trial.sm > 0.0 && !negligible;
     if !nucleating && trial.f == 0.0 {
         // Without nucleation f ≡ 0 solves the growth ODE exactly; the implicit system also
         // admits a spurious f > 0 root for large steps, so take the von Mises branch directly.

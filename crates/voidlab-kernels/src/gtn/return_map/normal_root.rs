@@ -275,6 +275,7 @@ mod tests {
             q: sy * (d.max(0.0).sqrt() + over),
             em: 0.0,
             f,
+            sigma_max: sy,
             exp_pair: None,
         }
     }

@@ -55,14 +55,37 @@ where
         let sy = model.hardening.flow_stress(p.yield_stress, em);
         let nucleated = match p.porosity_update {
             _ if !nucleating => 0.0,
+            _ if model.nucleation.stress_controlled() => 0.0,
             PorosityUpdate::Exponential => {
                 model.nucleation.primitive(em) - model.nucleation.primitive(trial.em)
             }
             PorosityUpdate::BackwardEuler => model.nucleation.rate(em) * (em - trial.em),
         };
-        let Ok(Return::Plastic(pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
+        let Ok(Return::Plastic(mut pr)) = solve_reduced(model, trial, sy, nucleated, false) else {
             return None;
         };
+        if nucleating && model.nucleation.stress_controlled() {
+            // ΔF(Σ) at the reduced return's σ_m, by fixed-point iteration on ΔF
+            let f_sigma_n = model.nucleation.stress_primitive(trial.sigma_max);
+            let mut previous = 0.0;
+            for _ in 0..50 {
+                let sigma = sy + pr.sm;
+                let nucleated = if sigma > trial.sigma_max {
+                    model.nucleation.stress_primitive(sigma) - f_sigma_n
+                } else {
+                    0.0
+                };
+                if (nucleated - previous).abs() <= 1e-14 * (nucleated.abs() + trial.f) {
+                    break;
+                }
+                previous = nucleated;
+                let Ok(Return::Plastic(next)) = solve_reduced(model, trial, sy, nucleated, false)
+                else {
+                    return None;
+                };
+                pr = next;
+            }
+        }
         // not clamped to the softening bound: a clamped G(ε_M,max) = ε_M,max would be a false
         // root of g there (a 20,000-case property run found a step that Newton then could not
         // solve, `NotConverged` instead of `NoSolution`)

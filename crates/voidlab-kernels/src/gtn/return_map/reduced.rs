@@ -269,6 +269,7 @@ impl<'a, C: CoalescenceLaw> Reduced<'a, C> {
             fs,
             kappa,
             nucleating: false,
+            stress_rate: 0.0,
             sensitivity,
         })
     }

@@ -11,6 +11,8 @@ pub(crate) struct Trial {
     pub em: f64,
     /// f_n.
     pub f: f64,
+    /// Σ*_n, the history maximum of σ_y + σ_m (stress-controlled nucleation only).
+    pub sigma_max: f64,
     /// e^{±x} at x = 3 q2 σ_m,tr/(2σ_y,n), where the elastic test evaluated them.
     pub exp_pair: Option<ExpPair>,
 }
@@ -49,6 +51,9 @@ pub(crate) struct Plastic {
     pub kappa: f64,
     /// Whether nucleation acted in this step (tensile steps only).
     pub nucleating: bool,
+    /// Stress-controlled nucleation rate B(Σ_{n+1}) when Σ_{n+1} is the new history maximum
+    /// (the rate the continuum tangent continues with), else 0.
+    pub stress_rate: f64,
     /// `[[dΔε_v/dσ_m,tr, dΔε_v/dq_tr], [dΔε_q/dσ_m,tr, dΔε_q/dq_tr]]` (theory A.6), if requested.
     pub sensitivity: Option<[[f64; 2]; 2]>,
 }

@@ -47,6 +47,7 @@ where
         fs,
         kappa,
         nucleating: false,
+        stress_rate: 0.0,
         sensitivity: Some([[0.0, 0.0], [0.0, 1.0 / stiffness]]),
     }))
 }
