@@ -20,7 +20,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::app::levels::LevelSummary;
-use crate::report::plot::{write_line_plot, LinePlot, Series};
+use crate::report::plot::{identically_zero, write_line_plot, LinePlot, Series};
 use crate::report::{ReportError, Table};
 use voidlab_sim::mpm::study::{LevelResult, StudyResult};
 
@@ -75,8 +75,7 @@ pub fn write_outputs(
                     )
                 })
                 .collect(),
-            log_x: false,
-            log_y: false,
+            ..Default::default()
         },
     )?;
     let mut prof = Table::new(&[
@@ -129,28 +128,47 @@ pub fn write_outputs(
                             )
                         })
                         .collect(),
-                    log_x: false,
-                    log_y: false,
+                    ..Default::default()
                 },
             )
         };
-    profile_plot(
-        "porosity_profile",
-        &format!("Porosity at t = {} µs", result.scene.end_time * 1e6),
-        "porosity",
-        &|l, i| l.profile.porosity[i],
-    )?;
+    // a quantity that is zero everywhere (an elastic target's porosity) gets no plot
+    let porous = result
+        .levels
+        .iter()
+        .any(|l| !identically_zero(&l.profile.porosity));
+    if porous {
+        profile_plot(
+            "porosity_profile",
+            &format!("Porosity at t = {} µs", result.scene.end_time * 1e6),
+            "porosity f",
+            &|l, i| l.profile.porosity[i],
+        )?;
+    }
     profile_plot(
         "stress_profile",
         &format!("Axial stress at t = {} µs", result.scene.end_time * 1e6),
         "σ11 (MPa)",
         &|l, i| l.profile.stress[i] * 1e-6,
     )?;
-    write_line_plot(&dir.join("dissipation_per_area"), &dissipation_plot(result))?;
+    let dissipation = dissipation_plot(result);
+    if dissipation
+        .series
+        .iter()
+        .any(|s| s.points.iter().any(|p| p.1 != 0.0))
+    {
+        write_line_plot(&dir.join("dissipation_per_area"), &dissipation)?;
+    }
     Ok(Value::Array(
         levels.iter().map(LevelSummary::to_json).collect(),
     ))
 }
+
+/// Legend names of the dissipation terms: D_pl + D_dec, D_pl, D_band (particles with
+/// f > 2 f_0) and D_dec.
+const TOTAL: &str = "plastic + decohesion";
+const PLASTIC: &str = "plastic";
+const BAND: &str = "plastic, in the band (f > 2 f₀)";
 
 /// A scalar of a level, such as one term of its energy ledger.
 type LevelMeasure = fn(&LevelResult) -> f64;
@@ -165,10 +183,10 @@ type LevelMeasure = fn(&LevelResult) -> f64;
 pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
     let sweep = is_sweep(result);
     let terms: [(&str, LevelMeasure); 4] = [
-        ("D_pl + D_dec", |l| l.ledger.plastic + l.ledger.decohesion),
-        ("D_pl", |l| l.ledger.plastic),
-        ("D_band", |l| l.localized_plastic_dissipation),
-        ("D_dec", |l| l.ledger.decohesion),
+        (TOTAL, |l| l.ledger.plastic + l.ledger.decohesion),
+        (PLASTIC, |l| l.ledger.plastic),
+        (BAND, |l| l.localized_plastic_dissipation),
+        ("decohesion", |l| l.ledger.decohesion),
     ];
     let decoheres = result.levels.iter().any(|l| l.ledger.decohesion > 0.0);
     // A mesh study is one group; a sweep has one group (series set) per cell size.
@@ -185,7 +203,7 @@ pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
     let mut series = Vec::new();
     for members in &groups {
         for (name, value) in terms {
-            if !decoheres && name != "D_pl" && name != "D_band" {
+            if !decoheres && name != PLASTIC && name != BAND {
                 continue;
             }
             let label = if sweep {
@@ -214,10 +232,10 @@ pub fn dissipation_plot(result: &StudyResult) -> LinePlot {
         } else {
             "cell size h (mm)".into()
         },
-        y_label: "dissipation per area (kJ/m²)".into(),
+        y_label: "dissipated energy per area (kJ/m²)".into(),
         series,
         log_x: !sweep,
-        log_y: false,
+        ..Default::default()
     }
 }
 
@@ -254,12 +272,13 @@ mod tests {
             "free_surface_velocity.png",
             "free_surface_velocity.svg",
             "profiles.csv",
-            "porosity_profile.png",
             "stress_profile.svg",
-            "dissipation_per_area.png",
-            "dissipation_per_area.svg",
         ] {
             assert!(dir.join(f).exists(), "{f}");
+        }
+        // an elastic study has no porosity and dissipates nothing: those plots are not drawn
+        for f in ["porosity_profile.png", "dissipation_per_area.png"] {
+            assert!(!dir.join(f).exists(), "{f}");
         }
         let text = std::fs::read_to_string(dir.join("free_surface_velocity.csv")).unwrap();
         assert_eq!(text.lines().next(), Some("cell_size,time,velocity"));
@@ -291,7 +310,7 @@ mod tests {
         let p = dissipation_plot(&r);
         assert!(p.log_x);
         let names: Vec<&str> = p.series.iter().map(|s| s.label.as_str()).collect();
-        assert_eq!(names, ["D_pl", "D_band"]);
+        assert_eq!(names, [PLASTIC, BAND]);
         assert_eq!(p.series[0].points.len(), 2);
         assert_relative_eq!(p.series[0].points[1].0, 0.5);
         // With decohesion the total comes first, in kJ/m².
@@ -299,7 +318,7 @@ mod tests {
         r.levels[0].ledger.decohesion = 2e3;
         let p = dissipation_plot(&r);
         assert_eq!(p.series.len(), 4);
-        assert_eq!(p.series[0].label, "D_pl + D_dec");
+        assert_eq!(p.series[0].label, TOTAL);
         assert_relative_eq!(p.series[0].points[0].1, 5.0);
         assert_relative_eq!(p.series[3].points[0].1, 2.0);
         // A sweep: x is the impact velocity, one set of series per cell size.
@@ -310,7 +329,7 @@ mod tests {
         let p = dissipation_plot(&r);
         assert!(!p.log_x);
         assert_eq!(p.series.len(), 4);
-        assert_eq!(p.series[0].label, "D_pl + D_dec, h = 1 mm");
+        assert_eq!(p.series[0].label, format!("{TOTAL}, h = 1 mm"));
         assert_relative_eq!(p.series[0].points[1].0, 200.0);
     }
 

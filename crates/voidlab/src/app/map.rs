@@ -317,11 +317,12 @@ pub fn evaluate_checks(m: &PreparedMap, points: &[MapPoint]) -> Vec<CheckOutcome
 fn heat_maps(m: &PreparedMap, points: &[MapPoint], out: &Path) -> Result<(), AppError> {
     let (nt, nl) = (m.triaxiality.len(), m.lode.len());
     for (col, label) in [
-        ("onset_strain", "onset strain e11"),
-        ("onset_porosity", "porosity at onset"),
-        ("normal_angle_deg", "angle between n and e1 (deg)"),
+        ("onset_strain", "strain ε11 at the onset"),
+        ("onset_porosity", "porosity f at the onset"),
+        ("normal_angle_deg", "angle between n and e1 (°)"),
         ("opening_fraction", "opening fraction |m·n|"),
     ] {
+        let failed = points.iter().any(|p| p.error.is_some());
         let z = (0..nl)
             .map(|il| {
                 (0..nt)
@@ -351,6 +352,16 @@ fn heat_maps(m: &PreparedMap, points: &[MapPoint], out: &Path) -> Result<(), App
                 x: m.triaxiality.clone(),
                 y: m.lode.clone(),
                 z,
+                missing: Some(format!(
+                    "no onset before ε11 = {}{}",
+                    m.case.map.max_strain,
+                    if failed {
+                        " (or the point did not finish)"
+                    } else {
+                        ""
+                    }
+                )),
+                marks: Vec::new(),
             },
         )?;
     }

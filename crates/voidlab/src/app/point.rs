@@ -20,7 +20,7 @@ use crate::case::{self, build_checks, CaseError, Check, Kind, PointCase};
 use crate::checks::{CheckOutcome, CheckStream, Row};
 use crate::formulas;
 use crate::report::decimate::RowDecimator;
-use crate::report::plot::{write_heat_map, write_line_plot, HeatMap, LinePlot, Series};
+use crate::report::ticks::number;
 use crate::report::{self, json_number, CsvStream};
 use voidlab_kernels::material::{Behaviour, BehaviourVisitor, DissipationChannel};
 use voidlab_kernels::tensor;
@@ -303,15 +303,6 @@ pub struct PlotData {
     pub hemisphere: Option<HemisphereField>,
 }
 
-impl PlotData {
-    fn column(&self, name: &str) -> Vec<f64> {
-        match self.columns.iter().position(|c| c == name) {
-            Some(i) => self.rows.column(i),
-            None => Vec::new(),
-        }
-    }
-}
-
 /// Variables of a behaviour that are not history columns: the crack's flags (visible through
 /// `opening` and summary.json).
 pub const UNLISTED_VARIABLES: [&str; 2] = ["crack_started", "crack_separated"];
@@ -499,7 +490,7 @@ struct Simulate<'a> {
 }
 
 /// Where every history row also goes, if anywhere (to collect a whole history).
-type RowSink<'a> = Option<&'a mut (dyn FnMut(&[f64]) + 'a)>;
+pub type RowSink<'a> = Option<&'a mut (dyn FnMut(&[f64]) + 'a)>;
 
 impl Simulate<'_> {
     fn go<B: Behaviour, P: StepProbe<B>>(
@@ -669,8 +660,9 @@ impl Simulate<'_> {
                     .record
                     .sample
                     .tangent()
-                    .map(|t| (format!("onset, t = {:.6e}", o.record.time), t)),
-                None => lowest.map(|(_, time, t)| (format!("lowest det ratio, t = {time:.6e}"), t)),
+                    .map(|t| (format!("onset, t = {}", number(o.record.time)), t)),
+                None => lowest
+                    .map(|(_, time, t)| (format!("lowest det ratio, t = {}", number(time)), t)),
             };
             PlotData {
                 columns: cols.clone(),
@@ -753,7 +745,9 @@ pub fn simulate_collect(
     Ok((pr, table))
 }
 
-fn simulate_with<'a>(
+/// Runs the prepared case along `path`: history.csv to `history_to` if given, plots if
+/// `plots`, and every history row to `sink` if given.
+pub fn simulate_with<'a>(
     prep: &'a PreparedPoint,
     path: &'a LoadingPath,
     history_to: Option<&'a Path>,
@@ -773,114 +767,6 @@ fn simulate_with<'a>(
         .map_err(|e| AppError::Case(build::parameter_error(&prep.file, &e)))?
 }
 
-fn plots(prep: &PreparedPoint, data: &PlotData, out: &Path) -> Result<(), AppError> {
-    let col = |n: &str| data.column(n);
-    let pairs = |x: &[f64], y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
-    let title = if prep.case.title.is_empty() {
-        prep.file.display().to_string()
-    } else {
-        prep.case.title.clone()
-    };
-    // Stress against the largest strain component, so any path gives a readable curve.
-    let strain_cols = ["e11", "e22", "e33", "e23", "e13", "e12"];
-    let peak = |c: &str| col(c).iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let main = strain_cols
-        .iter()
-        .max_by(|a, b| peak(a).total_cmp(&peak(b)))
-        .copied()
-        .unwrap_or("e11");
-    let x = col(main);
-    let series = ["s11", "s22", "s33", "s12", "mean_stress", "von_mises"]
-        .iter()
-        .filter(|c| col(c).iter().any(|v| v.abs() > 0.0))
-        .map(|c| Series::line(format!("{c} (Pa)"), pairs(&x, &col(c))))
-        .collect();
-    write_line_plot(
-        &out.join("stress_strain"),
-        &LinePlot {
-            title: title.clone(),
-            x_label: main.into(),
-            y_label: "stress (Pa)".into(),
-            series,
-            ..Default::default()
-        },
-    )?;
-    write_line_plot(
-        &out.join("porosity"),
-        &LinePlot {
-            title: title.clone(),
-            x_label: main.into(),
-            y_label: "porosity f".into(),
-            series: vec![Series::line("porosity", pairs(&x, &col("porosity")))],
-            ..Default::default()
-        },
-    )?;
-    let t = col("time");
-    let energy = ["w_ext", "w_stored", "d_plastic", "d_decohesion"].map(col);
-    let mut series: Vec<Series> = ["w_ext", "w_stored", "d_plastic", "d_decohesion"]
-        .iter()
-        .zip(&energy)
-        .map(|(c, v)| Series::line(format!("{c} (J/m³)"), pairs(&t, v)))
-        .collect();
-    let residual: Vec<f64> = (0..t.len())
-        .map(|i| energy[0][i] - energy[1][i] - energy[2][i] - energy[3][i])
-        .collect();
-    series.push(Series::line("residual", pairs(&t, &residual)));
-    write_line_plot(
-        &out.join("energy"),
-        &LinePlot {
-            title,
-            x_label: "time".into(),
-            y_label: "energy per unit volume (J/m³)".into(),
-            series,
-            ..Default::default()
-        },
-    )?;
-    Ok(())
-}
-
-/// `det_a_ratio` against time and the hemisphere heat map of `det A(n)/det A^e`.
-fn bifurcation_plots(prep: &PreparedPoint, data: &PlotData, out: &Path) -> Result<(), AppError> {
-    if !data.columns.iter().any(|c| c == "det_a_ratio") {
-        return Ok(());
-    }
-    let (t, g) = (data.column("time"), data.column("det_a_ratio"));
-    write_line_plot(
-        &out.join("det_a_ratio"),
-        &LinePlot {
-            title: format!("{}: min over n of det A(n) / det A^e", prep.case.title),
-            x_label: "time".into(),
-            y_label: "det_a_ratio".into(),
-            series: vec![Series::line("det_a_ratio", t.into_iter().zip(g).collect())],
-            ..Default::default()
-        },
-    )?;
-    if let Some((label, field)) = &data.hemisphere {
-        let mut polar: Vec<f64> = field.iter().map(|p| p.0.to_degrees()).collect();
-        polar.dedup();
-        let n_az = field.len() / polar.len().max(1);
-        let azimuth: Vec<f64> = field[..n_az].iter().map(|p| p.1.to_degrees()).collect();
-        let z = polar
-            .iter()
-            .enumerate()
-            .map(|(i, _)| (0..n_az).map(|j| Some(field[i * n_az + j].2)).collect())
-            .collect();
-        write_heat_map(
-            &out.join("det_a_hemisphere"),
-            &HeatMap {
-                title: format!("det A(n)/det A^e over the hemisphere ({label})"),
-                x_label: "azimuth φ from e1 towards e2 (deg)".into(),
-                y_label: "polar angle θ from e3 (deg)".into(),
-                z_label: "det A / det A^e".into(),
-                x: azimuth,
-                y: polar,
-                z,
-            },
-        )?;
-    }
-    Ok(())
-}
-
 /// Writes the plots and, last, `summary.json` (history.csv was streamed during the run).
 pub fn write_outputs(
     prep: &PreparedPoint,
@@ -889,8 +775,7 @@ pub fn write_outputs(
     start: Instant,
 ) -> Result<Value, AppError> {
     if let Some(data) = &pr.plot {
-        plots(prep, data, out)?;
-        bifurcation_plots(prep, data, out)?;
+        super::point_plots::write(prep, data, pr.onset.as_ref(), out)?;
     }
     let mut summary = SummaryHead {
         file: &prep.file,
