@@ -4,4 +4,5 @@
 
 mod bad_input;
 mod cost;
+mod html;
 mod verdicts;
