@@ -40,7 +40,7 @@ use voidlab_kernels::material::{Behaviour, BehaviourVisitor};
 use voidlab_sim::mpm::{self, Scene, StudyResult};
 
 /// A `kind = "mpm"` case.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MpmCase {
     /// Always `"mpm"`.

@@ -14,7 +14,7 @@ use serde::Deserialize;
 use super::CaseError;
 
 /// Where in the run a quantity is read.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum AtConfig {
     /// A time (interpolated).
@@ -39,7 +39,7 @@ pub enum At {
 }
 
 /// `[[check]]` as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CheckConfig {
     /// Name shown in the verify table.
@@ -82,7 +82,7 @@ pub struct CheckConfig {
 }
 
 /// What a check's reference is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum CheckGroup {
     /// A comparison with a reference independent of voidlab's code.
@@ -104,7 +104,7 @@ impl CheckGroup {
 }
 
 /// How a value is compared with its reference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Compare {
     /// |value − reference| ≤ tolerance.

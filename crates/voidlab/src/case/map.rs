@@ -9,7 +9,7 @@ use super::{
 };
 
 /// `[map]` as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapConfig {
     /// `[start, end, count]` of the triaxiality T = σ_m/q.
@@ -23,7 +23,7 @@ pub struct MapConfig {
 }
 
 /// A `kind = "map"` case.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapCase {
     /// Always `"map"`.

@@ -8,7 +8,7 @@ use super::{require_range, CaseError};
 use voidlab_kernels::elasticity::IsotropicElasticity;
 
 /// The constitutive model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
     /// Gurson–Tvergaard–Needleman porous plasticity.
@@ -18,7 +18,7 @@ pub enum ModelKind {
 }
 
 /// Porosity growth integration (`porosity_update`, a voidlab extension).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum PorosityUpdateKind {
     /// `1 − f = (1 − f_n) exp(−Δε_v)`: exact for the growth ODE (theory A.4, the default).
@@ -29,7 +29,7 @@ pub enum PorosityUpdateKind {
 }
 
 /// `[material.coalescence]`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoalescenceConfig {
     /// f_c.
@@ -39,7 +39,7 @@ pub struct CoalescenceConfig {
 }
 
 /// `[material.nucleation]`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NucleationConfig {
     /// f_N.
@@ -51,7 +51,7 @@ pub struct NucleationConfig {
 }
 
 /// `[material]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialConfig {
     /// `"gtn"` or `"elastic"`.
@@ -148,7 +148,7 @@ impl MaterialConfig {
 }
 
 /// Which tangent the localization analysis uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum TangentChoice {
     /// The continuum (rate) tangent (theory A.7), the default.
@@ -159,7 +159,7 @@ pub enum TangentChoice {
 }
 
 /// `[bifurcation]`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(deny_unknown_fields)]
 pub struct BifurcationConfig {
     /// Tangent used for A(n).
@@ -168,7 +168,7 @@ pub struct BifurcationConfig {
 }
 
 /// How decohesion starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TriggerKind {
     /// When det A(n) ≤ 0 (n, m from the analysis).
@@ -178,7 +178,7 @@ pub enum TriggerKind {
 }
 
 /// Jump direction after onset (a voidlab extension, `jump_direction`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum JumpDirectionKind {
     /// The fixed mode m from the bifurcation analysis (or m = n when prescribed).
@@ -189,7 +189,7 @@ pub enum JumpDirectionKind {
 }
 
 /// `[decohesion]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DecohesionConfig {
     /// τ_n0 (Pa).

@@ -78,7 +78,7 @@ impl fmt::Display for CaseError {
 impl std::error::Error for CaseError {}
 
 /// Solver settings of a point or map case (`[solver]`, optional).
-#[derive(Debug, Clone, Deserialize, Default)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SolverConfig {
     /// Stress tolerance relative to the yield stress (default 1e-10).
@@ -145,7 +145,7 @@ impl SolverConfig {
 }
 
 /// Output options (`[output]`, optional).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputConfig {
     /// Write PNG/SVG plots (default true). Plotting is an effect: off, it costs nothing.
@@ -164,7 +164,7 @@ fn default_true() -> bool {
 }
 
 /// `[output]` of a point case (optional).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointOutputConfig {
     /// Write PNG/SVG plots (default true). Plotting is an effect: off, it costs nothing.
@@ -185,7 +185,7 @@ impl Default for PointOutputConfig {
 }
 
 /// A `kind = "point"` case: one material point along a loading path.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointCase {
     /// Always `"point"`.
@@ -360,7 +360,7 @@ mod tests {
 
     #[test]
     fn parse_toml_names_unknown_keys() {
-        #[derive(Deserialize, Debug)]
+        #[derive(Deserialize, schemars::JsonSchema, Debug)]
         #[serde(deny_unknown_fields)]
         #[allow(dead_code)]
         struct S {

@@ -9,7 +9,7 @@ use voidlab_kernels::tensor::COMPONENT_NAMES;
 use voidlab_sim::driver::{Control, LoadingPath};
 
 /// `[[path.ratio]]`: `component = factor · of`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RatioConfig {
     /// The constrained stress component, e.g. `"s22"`.
@@ -21,7 +21,7 @@ pub struct RatioConfig {
 }
 
 /// `[path]` as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct PathConfig {

@@ -11,7 +11,7 @@ use serde::Deserialize;
 use voidlab_sim::mpm::{Scene, ShapeFunction};
 
 /// `[scene] shape_function`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ShapeFunctionConfig {
     /// Linear hat functions.
@@ -22,7 +22,7 @@ pub enum ShapeFunctionConfig {
 }
 
 /// `[scene]` as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SceneConfig {
     /// Flyer thickness h_f (m).

@@ -6,3 +6,4 @@ mod bifurcation_driver;
 mod bundled;
 mod mpm_cases;
 mod mpm_decohesion;
+mod schema;
