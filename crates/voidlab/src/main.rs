@@ -1,4 +1,4 @@
-//! The `voidlab` command line: `run`, `verify`, `cost`, `compare`.
+//! The `voidlab` command line: `run`, `verify`, `cost`, `compare`, `schema`, `keys`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,6 +32,9 @@ enum Command {
         /// Stop after this many seconds of wall time; the run is then incomplete (results kept, exit 2).
         #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
         time_limit: Option<Duration>,
+        /// Also write the results as one self-contained HTML page (checks and figures).
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
     },
     /// Run every case under `cases/` (or DIR) and print one row per check (exit 0: all pass, 1: a check fails, 2: a case is bad input or incomplete).
     Verify {
@@ -46,6 +49,9 @@ enum Command {
         /// Time limit of each case, as for `run`.
         #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
         time_limit: Option<Duration>,
+        /// Also write a self-contained HTML verification report (table, checks, figures, machine, commit, date).
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
     },
     /// Compare two result trees number by number (exit 0: identical within the tolerance, 1: they differ, 2: unreadable).
     Compare {
@@ -57,6 +63,10 @@ enum Command {
         #[arg(long, default_value_t = 1e-12)]
         tolerance: f64,
     },
+    /// Print the JSON Schema of every case kind (keys, descriptions, units, ranges, defaults) for editors.
+    Schema,
+    /// List every case key with its type, description, unit, range and default.
+    Keys,
     /// Work–precision study: rerun a case on a ladder of step counts (point) or cell sizes (mpm);
     /// writes cost.csv, cost.json and cost.png/svg (exit 0: every rung finished, 2: bad input or a rung did not finish).
     Cost {
@@ -87,6 +97,7 @@ fn main() -> ExitCode {
             case,
             out,
             time_limit,
+            html,
         } => {
             let options = RunOptions { time_limit };
             match app::run_case(&case, out.as_deref(), &options) {
@@ -125,6 +136,15 @@ fn main() -> ExitCode {
                         app::RunStatus::Complete => {}
                     }
                     println!("results in {}", dir.display());
+                    if let Some(path) = &html {
+                        let cases = [app::html_report::from_run(&o, &dir)];
+                        let title = format!("voidlab run {}", case.display());
+                        if let Err(e) = app::html_report::write(path, &title, &cases) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                        println!("report in {}", path.display());
+                    }
                     o.exit_code()
                 }
                 Err(e) => {
@@ -138,6 +158,7 @@ fn main() -> ExitCode {
             out,
             junit,
             time_limit,
+            html,
         } => {
             let dir = dir.unwrap_or_else(|| PathBuf::from("cases"));
             let options = RunOptions { time_limit };
@@ -149,6 +170,14 @@ fn main() -> ExitCode {
                             path,
                             app::verify::junit_xml(&cases).as_bytes(),
                         ) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                    }
+                    if let Some(path) = &html {
+                        let report = app::html_report::from_verify(&cases, &out);
+                        let title = format!("voidlab verification of {}", dir.display());
+                        if let Err(e) = app::html_report::write(path, &title, &report) {
                             eprintln!("error: {e}");
                             return ExitCode::from(EXIT_BAD_INPUT as u8);
                         }
@@ -179,36 +208,59 @@ fn main() -> ExitCode {
                 EXIT_BAD_INPUT
             }
         },
+        Command::Schema => match serde_json::to_string_pretty(&app::schema::schema()) {
+            Ok(s) => {
+                println!("{s}");
+                app::EXIT_PASS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                EXIT_BAD_INPUT
+            }
+        },
+        Command::Keys => {
+            print!("{}", app::schema::keys_text());
+            app::EXIT_PASS
+        }
         Command::Cost { case, out } => {
             let dir = out.unwrap_or_else(|| app::cost::default_out_dir(&case));
             match app::cost::run(&case, &dir) {
                 Ok((study, code)) => {
-                    println!(
-                        "{:>14}  {:>14}  {:>12}  status",
-                        study.resolution_name, "wall_seconds", "error"
-                    );
-                    for r in &study.rungs {
+                    for m in &study.methods {
+                        println!("method: {}", m.method);
                         println!(
-                            "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
-                            r.resolution,
-                            r.wall_seconds,
-                            r.error,
-                            r.status(),
-                            r.failure
-                                .as_ref()
-                                .map(|f| format!(": {f}"))
-                                .unwrap_or_default()
+                            "{:>14}  {:>14}  {:>12}  status",
+                            study.resolution_name, "wall_seconds", "error"
                         );
+                        for r in &m.rungs {
+                            println!(
+                                "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
+                                r.resolution,
+                                r.wall_seconds,
+                                r.error,
+                                r.status(),
+                                r.failure
+                                    .as_ref()
+                                    .map(|f| format!(": {f}"))
+                                    .unwrap_or_default()
+                            );
+                        }
+                        match m.order {
+                            Some(p) => println!("observed convergence order: {p:.3}"),
+                            None => println!(
+                                "observed convergence order: not measurable (errors at the reference's own error)"
+                            ),
+                        }
+                        println!();
                     }
-                    match study.order {
-                        Some(p) => println!(
-                            "observed convergence order: {p:.3} (error against {})",
-                            study.reference
-                        ),
-                        None => println!(
-                            "observed convergence order: not measurable (errors at round-off)"
-                        ),
-                    }
+                    println!(
+                        "error against {}{}",
+                        study.reference,
+                        study
+                            .reference_error
+                            .map(|e| format!(" (its own error ≈ {e:.1e}, Richardson)"))
+                            .unwrap_or_default()
+                    );
                     println!("results in {}", dir.display());
                     code
                 }

@@ -5,11 +5,14 @@
 pub mod build;
 pub mod compare;
 pub mod cost;
+pub mod html_report;
 pub mod levels;
 pub mod map;
 pub mod mpm;
 pub mod point;
+pub mod point_plots;
 pub mod progress;
+pub mod schema;
 pub mod verify;
 
 use std::path::{Path, PathBuf};

@@ -7,7 +7,9 @@
 //! the staging folders and temporary files are removed ([`install_interrupt_cleanup`]).
 
 pub mod decimate;
+pub mod html;
 pub mod plot;
+pub mod ticks;
 
 use rayon::prelude::*;
 use std::fmt;

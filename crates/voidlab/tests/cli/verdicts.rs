@@ -599,13 +599,15 @@ fn cost_keeps_the_rungs_that_finish() {
     let t = text(&o);
     let csv = std::fs::read_to_string(out.join("cost.csv")).unwrap_or_default();
     assert!(
-        csv.starts_with("steps,wall_seconds,error,status\n"),
+        csv.starts_with("steps,wall_seconds,error,status,method,check_error\n"),
         "{t}\n{csv}"
     );
+    // the case's own method (exponential, no substepping) comes first, one row per rung
     let statuses: Vec<&str> = csv
         .lines()
         .skip(1)
-        .map(|l| l.rsplit(',').next().unwrap())
+        .filter(|l| l.contains(",exponential,"))
+        .map(|l| l.split(',').nth(3).unwrap())
         .collect();
     assert_eq!(statuses.len(), 7, "{csv}");
     assert!(
