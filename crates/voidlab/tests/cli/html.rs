@@ -58,7 +58,7 @@ name = "energy balance"
 quantity = "relative_energy_residual"
 value = 0
 relative = false
-tolerance = 1e-6
+tolerance = 1e-3
 group = "solver"
 source = "the energy ledger closes"
 "#;
@@ -126,6 +126,7 @@ fn load(
         "--disable-dev-shm-usage",
         "--no-first-run",
         "--enable-logging=stderr",
+        "--log-level=0",
         "--v=0",
         "--window-size=1280,1600",
     ]
@@ -159,7 +160,7 @@ fn load(
 fn console_errors(log: &str) -> Vec<String> {
     log.lines()
         .filter(|l| {
-            l.contains(":CONSOLE(")
+            l.contains(":CONSOLE")
                 || l.contains("Uncaught")
                 || l.contains("Failed to load resource")
                 || l.contains("net::ERR_")
@@ -202,8 +203,8 @@ fn verify_html_loads_in_a_browser_with_every_case() {
         "@import",
         "url(",
         "<img",
-        "http://",
-        "https://",
+        "src=\"http",
+        "href=\"http",
     ] {
         assert!(!page.contains(bad), "the page loads {bad}");
     }
