@@ -1,6 +1,6 @@
-//! The `voidlab` command line: `run`, `verify`, `cost`, `compare`.
+//! The `voidlab` command line: `run`, `verify`, `cost`, `compare`, `schema`, `keys`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -32,6 +32,9 @@ enum Command {
         /// Stop after this many seconds of wall time; the run is then incomplete (results kept, exit 2).
         #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
         time_limit: Option<Duration>,
+        /// Also write the results as one self-contained HTML page (checks and figures).
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
     },
     /// Run every case under `cases/` (or DIR) and print one row per check (exit 0: all pass, 1: a check fails, 2: a case is bad input or incomplete).
     Verify {
@@ -46,6 +49,9 @@ enum Command {
         /// Time limit of each case, as for `run`.
         #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
         time_limit: Option<Duration>,
+        /// Also write a self-contained HTML verification report (table, checks, figures, machine, commit, date).
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
     },
     /// Compare two result trees number by number (exit 0: identical within the tolerance, 1: they differ, 2: unreadable).
     Compare {
@@ -57,6 +63,10 @@ enum Command {
         #[arg(long, default_value_t = 1e-12)]
         tolerance: f64,
     },
+    /// Print the JSON Schema of every case kind (keys, descriptions, units, ranges, defaults) for editors.
+    Schema,
+    /// List every case key with its type, description, unit, range and default.
+    Keys,
     /// Work–precision study: rerun a case on a ladder of step counts (point) or cell sizes (mpm);
     /// writes cost.csv, cost.json and cost.png/svg (exit 0: every rung finished, 2: bad input or a rung did not finish).
     Cost {
@@ -87,148 +97,179 @@ fn main() -> ExitCode {
             case,
             out,
             time_limit,
-        } => run(&case, out, RunOptions { time_limit }),
+            html,
+        } => {
+            let options = RunOptions { time_limit };
+            match app::run_case(&case, out.as_deref(), &options) {
+                Ok(o) => {
+                    let dir = out.unwrap_or_else(|| app::default_out_dir(&case));
+                    for c in &o.checks {
+                        let num = |v: f64| {
+                            if v.is_finite() {
+                                format!("{v:.6e}")
+                            } else {
+                                format!("{v}")
+                            }
+                        };
+                        println!(
+                            "{:<4}  {}  (value {}, reference {}, error {} <= {:.1e}){}",
+                            if c.pass { "PASS" } else { "FAIL" },
+                            c.name,
+                            num(c.value),
+                            num(c.reference),
+                            num(c.error),
+                            c.tolerance,
+                            if c.pass || c.note.is_empty() {
+                                String::new()
+                            } else {
+                                format!(": {}", c.note)
+                            }
+                        );
+                    }
+                    match &o.status {
+                        app::RunStatus::Incomplete { reason, .. } => {
+                            eprintln!("error: the run is incomplete: {reason}")
+                        }
+                        app::RunStatus::MaterialFailure => {
+                            println!("the material point failed; the run ended there (summary.json `failure`)")
+                        }
+                        app::RunStatus::Complete => {}
+                    }
+                    println!("results in {}", dir.display());
+                    if let Some(path) = &html {
+                        let cases = [app::html_report::from_run(&o, &dir)];
+                        let title = format!("voidlab run {}", case.display());
+                        if let Err(e) = app::html_report::write(path, &title, &cases) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                        println!("report in {}", path.display());
+                    }
+                    o.exit_code()
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    EXIT_BAD_INPUT
+                }
+            }
+        }
         Command::Verify {
             dir,
             out,
             junit,
             time_limit,
-        } => verify(
-            &dir.unwrap_or_else(|| PathBuf::from("cases")),
-            &out,
-            junit.as_deref(),
-            RunOptions { time_limit },
-        ),
+            html,
+        } => {
+            let dir = dir.unwrap_or_else(|| PathBuf::from("cases"));
+            let options = RunOptions { time_limit };
+            match app::verify::verify(&dir, &out, &options) {
+                Ok(cases) => {
+                    print!("{}", app::verify::format_table(&cases));
+                    if let Some(path) = &junit {
+                        if let Err(e) = voidlab::report::atomic_write(
+                            path,
+                            app::verify::junit_xml(&cases).as_bytes(),
+                        ) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                    }
+                    if let Some(path) = &html {
+                        let report = app::html_report::from_verify(&cases, &out);
+                        let title = format!("voidlab verification of {}", dir.display());
+                        if let Err(e) = app::html_report::write(path, &title, &report) {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(EXIT_BAD_INPUT as u8);
+                        }
+                    }
+                    app::verify::exit_code(&cases)
+                }
+                Err(e) => {
+                    eprintln!("error: cannot read {}: {e}", dir.display());
+                    EXIT_BAD_INPUT
+                }
+            }
+        }
         Command::Compare {
             old,
             new,
             tolerance,
-        } => compare(&old, &new, tolerance),
-        Command::Cost { case, out } => cost(&case, out),
+        } => match app::compare::compare(&old, &new, tolerance) {
+            Ok(c) => {
+                print!("{}", app::compare::format(&c, tolerance));
+                if c.identical() {
+                    app::EXIT_PASS
+                } else {
+                    app::EXIT_CHECK_FAILED
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                EXIT_BAD_INPUT
+            }
+        },
+        Command::Schema => match serde_json::to_string_pretty(&app::schema::schema()) {
+            Ok(s) => {
+                println!("{s}");
+                app::EXIT_PASS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                EXIT_BAD_INPUT
+            }
+        },
+        Command::Keys => {
+            print!("{}", app::schema::keys_text());
+            app::EXIT_PASS
+        }
+        Command::Cost { case, out } => {
+            let dir = out.unwrap_or_else(|| app::cost::default_out_dir(&case));
+            match app::cost::run(&case, &dir) {
+                Ok((study, code)) => {
+                    for m in &study.methods {
+                        println!("method: {}", m.method);
+                        println!(
+                            "{:>14}  {:>14}  {:>12}  status",
+                            study.resolution_name, "wall_seconds", "error"
+                        );
+                        for r in &m.rungs {
+                            println!(
+                                "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
+                                r.resolution,
+                                r.wall_seconds,
+                                r.error,
+                                r.status(),
+                                r.failure
+                                    .as_ref()
+                                    .map(|f| format!(": {f}"))
+                                    .unwrap_or_default()
+                            );
+                        }
+                        match m.order {
+                            Some(p) => println!("observed convergence order: {p:.3}"),
+                            None => println!(
+                                "observed convergence order: not measurable (errors at the reference's own error)"
+                            ),
+                        }
+                        println!();
+                    }
+                    println!(
+                        "error against {}{}",
+                        study.reference,
+                        study
+                            .reference_error
+                            .map(|e| format!(" (its own error ≈ {e:.1e}, Richardson)"))
+                            .unwrap_or_default()
+                    );
+                    println!("results in {}", dir.display());
+                    code
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    EXIT_BAD_INPUT
+                }
+            }
+        }
     };
     ExitCode::from(code as u8)
-}
-
-/// A number of a check line: six digits, or `NaN`/`inf` as they are.
-fn check_number(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.6e}")
-    } else {
-        format!("{v}")
-    }
-}
-
-/// `voidlab run`: one line per check, the run's status, and where the results are.
-fn run(case: &Path, out: Option<PathBuf>, options: RunOptions) -> i32 {
-    let o = match app::run_case(case, out.as_deref(), &options) {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_INPUT;
-        }
-    };
-    let dir = out.unwrap_or_else(|| app::default_out_dir(case));
-    for c in &o.checks {
-        println!(
-            "{:<4}  {}  (value {}, reference {}, error {} <= {:.1e}){}",
-            if c.pass { "PASS" } else { "FAIL" },
-            c.name,
-            check_number(c.value),
-            check_number(c.reference),
-            check_number(c.error),
-            c.tolerance,
-            if c.pass || c.note.is_empty() {
-                String::new()
-            } else {
-                format!(": {}", c.note)
-            }
-        );
-    }
-    match &o.status {
-        app::RunStatus::Incomplete { reason, .. } => {
-            eprintln!("error: the run is incomplete: {reason}")
-        }
-        app::RunStatus::MaterialFailure => {
-            println!("the material point failed; the run ended there (summary.json `failure`)")
-        }
-        app::RunStatus::Complete => {}
-    }
-    println!("results in {}", dir.display());
-    o.exit_code()
-}
-
-/// `voidlab verify`: the pass/fail table of every case, and the JUnit report if asked for.
-fn verify(dir: &Path, out: &Path, junit: Option<&Path>, options: RunOptions) -> i32 {
-    let cases = match app::verify::verify(dir, out, &options) {
-        Ok(cases) => cases,
-        Err(e) => {
-            eprintln!("error: cannot read {}: {e}", dir.display());
-            return EXIT_BAD_INPUT;
-        }
-    };
-    print!("{}", app::verify::format_table(&cases));
-    if let Some(path) = junit {
-        let xml = app::verify::junit_xml(&cases);
-        if let Err(e) = voidlab::report::atomic_write(path, xml.as_bytes()) {
-            eprintln!("error: {e}");
-            return EXIT_BAD_INPUT;
-        }
-    }
-    app::verify::exit_code(&cases)
-}
-
-/// `voidlab compare`: the differences between two result trees.
-fn compare(old: &Path, new: &Path, tolerance: f64) -> i32 {
-    match app::compare::compare(old, new, tolerance) {
-        Ok(c) => {
-            print!("{}", app::compare::format(&c, tolerance));
-            if c.identical() {
-                app::EXIT_PASS
-            } else {
-                app::EXIT_CHECK_FAILED
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            EXIT_BAD_INPUT
-        }
-    }
-}
-
-/// `voidlab cost`: one line per rung and the observed order.
-fn cost(case: &Path, out: Option<PathBuf>) -> i32 {
-    let dir = out.unwrap_or_else(|| app::cost::default_out_dir(case));
-    let (study, code) = match app::cost::run(case, &dir) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_BAD_INPUT;
-        }
-    };
-    println!(
-        "{:>14}  {:>14}  {:>12}  status",
-        study.resolution_name, "wall_seconds", "error"
-    );
-    for r in &study.rungs {
-        println!(
-            "{:>14.6e}  {:>14.6e}  {:>12.4e}  {}{}",
-            r.resolution,
-            r.wall_seconds,
-            r.error,
-            r.status(),
-            r.failure
-                .as_ref()
-                .map(|f| format!(": {f}"))
-                .unwrap_or_default()
-        );
-    }
-    match study.order {
-        Some(p) => println!(
-            "observed convergence order: {p:.3} (error against {})",
-            study.reference
-        ),
-        None => println!("observed convergence order: not measurable (errors at round-off)"),
-    }
-    println!("results in {}", dir.display());
-    code
 }

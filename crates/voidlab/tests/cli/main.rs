@@ -6,4 +6,5 @@ mod bad_input;
 #[path = "../common/mod.rs"]
 mod common;
 mod cost;
+mod html;
 mod verdicts;
