@@ -220,11 +220,11 @@ pub fn page(title: &str, cases: &[ReportCase], prov: &Provenance, provenance_lin
          <title>{t}</title><style>{STYLE}</style></head><body>\n<h1>{t}</h1>\n",
         t = escape(title)
     );
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<dl class=\"meta\"><dt>commit</dt><dd>{}</dd><dt>date</dt><dd>{}</dd>\
          <dt>host</dt><dd>{}</dd><dt>system</dt><dd>{}</dd><dt>CPU</dt><dd>{}</dd>\
-         <dt>provenance</dt><dd>the source of every reference: <a href=\"{}\">reference/README.md</a></dd></dl>\n",
+         <dt>provenance</dt><dd>the source of every reference: <a href=\"{}\">reference/README.md</a></dd></dl>",
         escape(&prov.commit),
         escape(&prov.date),
         escape(&prov.host),
@@ -232,9 +232,9 @@ pub fn page(title: &str, cases: &[ReportCase], prov: &Provenance, provenance_lin
         escape(&prov.cpu),
         escape(provenance_link)
     );
-    let _ = write!(
+    let _ = writeln!(
         h,
-        "<p id=\"totals\">{passed} of {} cases pass; {checks_passed} of {checks} checks pass.</p>\n",
+        "<p id=\"totals\">{passed} of {} cases pass; {checks_passed} of {checks} checks pass.</p>",
         cases.len()
     );
     h.push_str(
@@ -260,9 +260,9 @@ pub fn page(title: &str, cases: &[ReportCase], prov: &Provenance, provenance_lin
     }
     h.push_str("</tbody></table>\n");
     for c in cases {
-        let _ = write!(
+        let _ = writeln!(
             h,
-            "<section class=\"case\" id=\"{}\" data-case=\"{}\"><h2>{} {}</h2>\n",
+            "<section class=\"case\" id=\"{}\" data-case=\"{}\"><h2>{} {}</h2>",
             anchor(&c.name),
             escape(&c.name),
             escape(&c.name),

@@ -1078,7 +1078,12 @@ mod tests {
         write_line_plot(&stem, &plot).unwrap();
         let (png, svg) = plot_paths(&stem);
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
-        let text = std::fs::read_to_string(&svg).unwrap();
+        // plotters writes a text element's content on lines of its own
+        let text: String = std::fs::read_to_string(&svg)
+            .unwrap()
+            .lines()
+            .map(str::trim)
+            .collect();
         assert!(text.contains("<svg") && text.contains("test"));
         // log ticks at decades, in plain numbers
         assert!(

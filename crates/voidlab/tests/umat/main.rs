@@ -7,4 +7,5 @@ mod abi;
 mod bad_input;
 mod closed_forms;
 mod common;
+mod exported;
 mod tangent_check;
