@@ -151,7 +151,7 @@ fn momentum_energy_and_contact_work() {
             l.ledger.viscous / l.ledger.initial_kinetic
         );
         assert!(l.interface_gap > 0.0);
-        // Issue 6: the balance closes to 2 % at every level, the coarsest included, at every
+        // The energy balance (theory E.7) closes to 2 % at every level, the coarsest included, at every
         // instant (max over the run) and at the end.
         assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
         assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());

@@ -191,7 +191,7 @@ fn gurson_spall_window_localizes() {
             fm,
             l.max_energy_error
         );
-        // Issue 6: the energy balance closes to 2 % at every level, the coarsest included
+        // The energy balance (theory E.7) closes to 2 % at every level, the coarsest included
         // (max over the run and at the end).
         assert!(l.max_energy_error < 0.02, "{}", l.max_energy_error);
         assert!(l.ledger.error() < 0.02, "{}", l.ledger.error());

@@ -25,47 +25,9 @@
 
 use voidlab_kernels::tensor::{Mandel, Mandel4, SQRT2};
 
-/// The UMAT entry point: 37 arguments by reference, then the hidden length of CMNAME.
-pub type UmatFn = unsafe extern "C" fn(
-    stress: *mut f64,
-    statev: *mut f64,
-    ddsdde: *mut f64,
-    sse: *mut f64,
-    spd: *mut f64,
-    scd: *mut f64,
-    rpl: *mut f64,
-    ddsddt: *mut f64,
-    drplde: *mut f64,
-    drpldt: *mut f64,
-    stran: *const f64,
-    dstran: *const f64,
-    time: *const f64,
-    dtime: *const f64,
-    temp: *const f64,
-    dtemp: *const f64,
-    predef: *const f64,
-    dpred: *const f64,
-    cmname: *const u8,
-    ndi: *const i32,
-    nshr: *const i32,
-    ntens: *const i32,
-    nstatv: *const i32,
-    props: *const f64,
-    nprops: *const i32,
-    coords: *const f64,
-    drot: *const f64,
-    pnewdt: *mut f64,
-    celent: *const f64,
-    dfgrd0: *const f64,
-    dfgrd1: *const f64,
-    noel: *const i32,
-    npt: *const i32,
-    layer: *const i32,
-    kspt: *const i32,
-    jstep: *const i32,
-    kinc: *const i32,
-    cmname_len: usize,
-);
+/// The UMAT entry point: 37 arguments by reference, then the hidden length of CMNAME (the
+/// one type of `crates/voidlab-umat`, whose `umat_` a case reaches as `@voidlab_umat`).
+pub use voidlab_umat::UmatFn;
 
 /// The declared length of CMNAME (`CHARACTER*80`).
 pub const CMNAME_LEN: usize = 80;

@@ -198,7 +198,7 @@ fn decohesion_cure_converges() {
 
 #[test]
 fn energy_balance_closes_on_coarse_levels() {
-    // Issue 6: the balance residual is below 2 % at the coarse levels too (h = 1 and 0.5 mm
+    // The energy balance residual (theory E.7) is below 2 % at the coarse levels too (h = 1 and 0.5 mm
     // of cases/mpm/flyer_plate_decohesion_elastic.toml; the finer ones are checked in
     // decohesion_cure_converges). Before the contact kept the joined nodes single-velocity
     // (crates/voidlab-sim/src/mpm/contact.rs) the 1 mm level lost 4.2 %.
